@@ -1,0 +1,189 @@
+"""The acting half of Algorithm 1 (lines 3–11) for K worlds at once: controller or learned policy.
+
+At each outer-loop step the :class:`Agent` advances the travelled distance nu, computes the
+auxiliary phase (22) from the importance sampler's phase functions, and returns the tool wrench:
+
+* exploring and the tool is moving: the controller's wrench (6)/(11) along the filtered
+  directions;
+* otherwise: the learned profile (15)/(16) at the auxiliary phase plus exploration noise;
+* greedy: the learned profile only (no controller, no noise).
+
+Everything is a torch tensor with a leading world dimension K; nothing here touches PyBullet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+from torch import Tensor
+
+from torchdoor.config import require
+from torchdoor.controller import clip_norm
+from torchdoor.phase import auxiliary_phase, phase_at_distance
+from torchdoor.rbf import RBFBasis
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Policy representation and phase alignment.
+
+    Attributes:
+        n_kernels: Gaussian kernels per force/torque dimension (M).
+        alpha_s: decay of the canonical system (18) over one episode: s(T) = exp(-alpha_s).
+        width_factor: kernel width relative to the spacing of the centres.
+        scale_by_phase: multiply the profile by s as (15) literally does (the fit (21) does not).
+        gamma: weight of angular distance in nu (22), m/rad.
+        max_phase_lag: the auxiliary phase may lag the time phase by at most this factor in
+            time (s_a <= s_time(t / max_phase_lag)); 0 disables. Without it a robot that does not
+            move never advances its phase and repeats its first force for the whole roll-out.
+        phase_alignment: use the distance-based auxiliary phase (22); ``False`` uses time.
+    """
+
+    n_kernels: int = 10
+    alpha_s: float = 3.0
+    width_factor: float = 1.0
+    scale_by_phase: bool = False
+    gamma: float = 0.1
+    max_phase_lag: float = 2.0
+    phase_alignment: bool = True
+
+    def __post_init__(self) -> None:
+        require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
+        require(self.alpha_s > 0, "alpha_s", "must be > 0")
+        require(self.width_factor > 0, "width_factor", "must be > 0")
+        require(self.gamma >= 0, "gamma", "must be >= 0")
+        require(
+            self.max_phase_lag == 0 or self.max_phase_lag >= 1,
+            "max_phase_lag",
+            "must be 0 (off) or >= 1",
+        )
+
+    def basis(self) -> RBFBasis:
+        return RBFBasis(self.n_kernels, self.alpha_s, self.width_factor, self.scale_by_phase)
+
+
+@dataclass
+class RolloutPlan:
+    """What one roll-out of K worlds needs from the learner (all tensors, float32, CPU).
+
+    Attributes:
+        weights: policy weights (K, D, M), D = 3 (forces) or 6 (forces and torques).
+        time_noise: noise added to the learned wrench at each learning sample (K, D, T), N.
+        weight_noise: noise added to the weights for the whole roll-out (K, D, M), N.
+        nu_table, s_table: the importance sampler's distance -> phase functions (K, L, T).
+        terminal_cost: their terminal costs (K, L), > 0 where valid.
+        valid: which sampler entries hold a roll-out (K, L) bool.
+        greedy: learned wrench only (no controller, no noise).
+        rollout_index: learning-cycle index (for the record only).
+    """
+
+    weights: Tensor
+    time_noise: Tensor
+    weight_noise: Tensor
+    nu_table: Tensor
+    s_table: Tensor
+    terminal_cost: Tensor
+    valid: Tensor
+    greedy: bool = False
+    rollout_index: int = 0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_worlds(self) -> int:
+        return int(self.weights.shape[0])
+
+    def select(self, idx: slice | list[int] | Tensor) -> RolloutPlan:
+        """The plan for a subset of the worlds (e.g. one worker's share)."""
+        return RolloutPlan(
+            weights=self.weights[idx],
+            time_noise=self.time_noise[idx],
+            weight_noise=self.weight_noise[idx],
+            nu_table=self.nu_table[idx],
+            s_table=self.s_table[idx],
+            terminal_cost=self.terminal_cost[idx],
+            valid=self.valid[idx],
+            greedy=self.greedy,
+            rollout_index=self.rollout_index,
+            meta=dict(self.meta),
+        )
+
+
+class Agent:
+    """Algorithm 1, lines 3–11, for the K worlds of one :class:`RolloutPlan`.
+
+    Args:
+        plan: weights, noise and phase tables.
+        policy: policy configuration.
+        episode_length: T of the canonical system (s).
+        learn_dt: period of the learning signals (s); indexes ``plan.time_noise``.
+        max_force, max_torque: norm caps of the commanded wrench (N, N m).
+    """
+
+    def __init__(
+        self,
+        plan: RolloutPlan,
+        policy: PolicyConfig,
+        episode_length: float,
+        learn_dt: float,
+        max_force: float,
+        max_torque: float,
+    ) -> None:
+        self.plan = plan
+        self.cfg = policy
+        self.basis = policy.basis()
+        self.T = episode_length
+        self.learn_dt = learn_dt
+        self.max_force = max_force
+        self.max_torque = max_torque
+        K, D, _ = plan.weights.shape
+        self.D = D
+        self.nu = torch.zeros(K)
+        self.any_valid = bool(plan.valid.any())
+        w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
+        self.w = w
+
+    def time_phase(self, t: float) -> float:
+        """Canonical phase (18) at time t: exp(-alpha_s t / T)."""
+        return float(torch.exp(torch.tensor(-self.cfg.alpha_s * t / self.T)))
+
+    def phase(self, t: float, speed: Tensor, ang_speed: Tensor, dt: float) -> Tensor:
+        """Advance nu by one outer step of length ``dt`` and return the auxiliary phase (K,)."""
+        self.nu = self.nu + (speed + self.cfg.gamma * ang_speed) * dt
+        K = self.nu.shape[0]
+        s_time = torch.full((K,), self.time_phase(t))
+        if not (self.cfg.phase_alignment and self.any_valid):
+            return s_time
+        p = self.plan
+        s_j = phase_at_distance(self.nu, p.nu_table, p.s_table)
+        s_a = auxiliary_phase(s_j, p.terminal_cost, p.valid, fallback=s_time)
+        if self.cfg.max_phase_lag > 0:
+            floor = self.time_phase(t / self.cfg.max_phase_lag)
+            s_a = s_a.clamp(max=floor)
+        return s_a
+
+    def act(self, t: float, obs: dict[str, Tensor], dt: float) -> tuple[Tensor, Tensor, Tensor]:
+        """Wrench (K, 6) for this outer step, the phase used (K,), and the controller flag (K,).
+
+        Args:
+            t: time since the start of the roll-out (s).
+            obs: the :meth:`torchdoor.controller.OuterLoop.observe` output.
+            dt: outer-loop period (s).
+        """
+        s_a = self.phase(t, obs["speed"], obs["ang_speed"], dt)
+        learned = self.basis.evaluate(self.w, s_a, grid=False)  # (K, D)
+        if not self.plan.greedy:
+            k = min(int(t / self.learn_dt), self.plan.time_noise.shape[-1] - 1)
+            learned = learned + self.plan.time_noise[:, :, k]
+        K = learned.shape[0]
+        wrench = torch.zeros(K, 6)
+        wrench[:, : self.D] = learned
+        use_ctrl = torch.zeros(K, dtype=torch.bool)
+        if not self.plan.greedy:
+            use_ctrl = obs["moving"]
+            wrench = torch.where(use_ctrl.unsqueeze(-1), obs["wrench"], wrench)
+        wrench = torch.cat(
+            [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
+            dim=-1,
+        )
+        return wrench, s_a, use_ctrl

@@ -1,0 +1,231 @@
+"""The compliant outer loop of Sec. II: direction filters, Niemeyer–Slotine force/torque, moving
+test and the joint torque (12), batched over B worlds in torch.
+
+Frames: every vector is in the robot's base frame. Units: m, m/s, rad, rad/s, N, N m.
+
+* :func:`update_direction` — spatial direction filters (5) and (10);
+* :func:`niemeyer_slotine` — the force law (6) and torque law (11);
+* :class:`MovingDetector` — the "is the robot moving" test of Algorithm 1, with hysteresis
+  (on above ``v_on`` for ``n_on`` steps, off below ``v_off`` for ``n_off`` steps);
+* :func:`joint_torque` — ``tau_c = J^T [F; M] + N^T tau_n`` (12) with the posture torque
+  :func:`posture_torque`;
+* :class:`OuterLoop` — the state of all of the above for B worlds, updated once per outer step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from torchdoor import quaternion as quat
+from torchdoor.config import require
+from torchdoor.kinematics import nullspace_projector
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains of the outer loop (paper Sec. II and IV).
+
+    Attributes:
+        kp: translational gain, Kp = kp * I (N per m/s); paper: 50.
+        ko: rotational gain, Ko = ko * I (N m per rad/s); paper: 50.
+        v_d: desired tool speed (m/s); unstated in the paper.
+        omega_d: desired tool angular speed (rad/s); unstated.
+        lam: bandwidth of the translational direction filter (5), per metre of motion.
+        lam_o: bandwidth of the rotational direction filter (10), per radian of motion.
+        max_force: norm cap of any commanded force (N).
+        max_torque: norm cap of any commanded torque (N m).
+        v_on, v_off: the tool counts as moving once its speed exceeds ``v_on`` for ``n_on``
+            consecutive outer steps, and stops once below ``v_off`` for ``n_off`` steps (m/s).
+        gamma_on: weight of the angular speed (m/rad) in the moving test's speed.
+        null_stiffness: posture stiffness toward the preferred pose (N m/rad).
+        null_damping: posture damping (N m s/rad).
+        pinv_damping: damping of the pseudo-inverse in the null-space projector.
+        torques: let the controller apply torques (11) too (otherwise forces only, as in the
+            paper's experiments).
+    """
+
+    kp: float = 50.0
+    ko: float = 50.0
+    v_d: float = 0.15
+    omega_d: float = 0.5
+    lam: float = 100.0
+    lam_o: float = 10.0
+    max_force: float = 40.0
+    max_torque: float = 5.0
+    v_on: float = 0.04
+    v_off: float = 0.015
+    n_on: int = 2
+    n_off: int = 2
+    gamma_on: float = 0.0
+    null_stiffness: float = 5.0
+    null_damping: float = 0.5
+    pinv_damping: float = 1e-2
+    torques: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
+            require(getattr(self, name) > 0, name, "must be > 0")
+        require(0 <= self.v_off <= self.v_on, "v_off", "must satisfy 0 <= v_off <= v_on")
+        require(self.n_on >= 1 and self.n_off >= 1, "n_on", "n_on and n_off must be >= 1")
+        require(self.null_stiffness >= 0 and self.null_damping >= 0, "null_stiffness", ">= 0")
+
+
+def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
+    """Spatial direction filter, discrete (5)/(10): ``d + lam (I - d d^T) delta``, renormalised.
+
+    Args:
+        d: current unit direction (B, 3); an all-zero row means "no direction yet".
+        delta: displacement since the last sample (B, 3): metres (5) or radians (10, ``T omega``).
+        lam: filter bandwidth (1/m or 1/rad).
+
+    Returns:
+        Updated direction (B, 3), unit norm wherever it or ``delta`` is non-zero. The projector
+        ``I - d d^T`` changes only the component of ``d`` orthogonal to itself, so the filter
+        turns ``d`` toward the motion without changing its norm to first order; the explicit
+        renormalisation removes the second-order drift of the discrete form.
+    """
+    proj = delta - d * (d * delta).sum(-1, keepdim=True)
+    new = d + lam * proj
+    norm = new.norm(dim=-1, keepdim=True)
+    return torch.where(norm > 1e-12, new / norm.clamp_min(1e-12), d)
+
+
+def niemeyer_slotine(d: Tensor, speed: Tensor, gain: float, desired: float, cap: float) -> Tensor:
+    """Force (6) or torque (11): ``gain * d * (desired - speed)``.
+
+    The speed error is limited to ``[-desired, desired]`` (at most a full brake) and the result
+    to norm ``cap``, so a blown-up velocity estimate cannot command a blown-up force.
+
+    Args:
+        d: filtered unit direction (B, 3).
+        speed: current speed along any direction (B,) m/s or rad/s.
+        gain: Kp or Ko (N per m/s, or N m per rad/s).
+        desired: v_d or omega_d.
+        cap: norm limit (N or N m).
+
+    Returns:
+        (B, 3) force (N) or torque (N m), base frame.
+    """
+    err = (desired - speed).clamp(-desired, desired)
+    out = gain * d * err.unsqueeze(-1)
+    return clip_norm(out, cap)
+
+
+def clip_norm(x: Tensor, cap: float) -> Tensor:
+    """Scale rows of ``x`` (..., n) whose norm exceeds ``cap`` back to ``cap``."""
+    n = x.norm(dim=-1, keepdim=True)
+    return x * (cap / n.clamp_min(cap))
+
+
+class MovingDetector:
+    """Hysteretic "is the robot moving" test for B worlds.
+
+    A world switches to moving once ``speed > v_on`` for ``n_on`` consecutive updates, and back
+    once ``speed < v_off`` for ``n_off`` consecutive updates. Handle bounce shorter than the dwell
+    times does not switch the branch.
+    """
+
+    def __init__(
+        self, batch: int, cfg: ControllerConfig, device: torch.device | str = "cpu"
+    ) -> None:
+        self.cfg = cfg
+        self.moving = torch.zeros(batch, dtype=torch.bool, device=device)
+        self._above = torch.zeros(batch, dtype=torch.long, device=device)
+        self._below = torch.zeros(batch, dtype=torch.long, device=device)
+
+    def update(self, speed: Tensor) -> Tensor:
+        """Feed one speed sample (B,); returns the moving flags (B,) bool."""
+        self._above = torch.where(
+            speed > self.cfg.v_on, self._above + 1, torch.zeros_like(self._above)
+        )
+        self._below = torch.where(
+            speed < self.cfg.v_off, self._below + 1, torch.zeros_like(self._below)
+        )
+        self.moving = torch.where(
+            self.moving, self._below < self.cfg.n_off, self._above >= self.cfg.n_on
+        )
+        return self.moving
+
+
+def posture_torque(
+    q: Tensor, qd: Tensor, q_pref: Tensor, stiffness: float, damping: float
+) -> Tensor:
+    """Null-space torque tau_n (B, n) = stiffness (q_pref - q) - damping qd (N m)."""
+    return stiffness * (q_pref - q) - damping * qd
+
+
+def joint_torque(
+    J: Tensor, wrench: Tensor, tau_n: Tensor | None = None, pinv_damping: float = 1e-2
+) -> Tensor:
+    """Superposed joint torque (12): ``tau_c = J^T [F; M] + N^T tau_n``.
+
+    Args:
+        J: geometric Jacobian (B, 6, n), rows [linear; angular], base frame.
+        wrench: tool wrench (B, 6) = [force N; torque N m], base frame.
+        tau_n: posture torque (B, n) N m, or ``None``.
+        pinv_damping: damping of the pseudo-inverse in ``N = I - J^+ J``.
+
+    Returns:
+        (B, n) joint torques, N m. With the plain projector, ``(J^+)^T N^T tau_n = 0``: the
+        posture torque maps to no tool wrench.
+    """
+    tau = (J.transpose(-1, -2) @ wrench.unsqueeze(-1)).squeeze(-1)
+    if tau_n is not None:
+        N = nullspace_projector(J, damping=pinv_damping)
+        tau = tau + (N.transpose(-1, -2) @ tau_n.unsqueeze(-1)).squeeze(-1)
+    return tau
+
+
+class OuterLoop:
+    """State of the outer loop for B worlds: last pose, filtered directions, moving flags.
+
+    Call :meth:`observe` once per outer step (period ``dt``) with the tool pose; it returns the
+    tool speeds and the controller's wrench along the filtered directions.
+    """
+
+    def __init__(
+        self, batch: int, cfg: ControllerConfig, dt: float, dtype=torch.float32, device="cpu"
+    ) -> None:
+        self.cfg = cfg
+        self.dt = dt
+        self.d_p = torch.zeros(batch, 3, dtype=dtype, device=device)
+        self.d_o = torch.zeros(batch, 3, dtype=dtype, device=device)
+        self.prev_pos: Tensor | None = None
+        self.prev_quat: Tensor | None = None
+        self.detector = MovingDetector(batch, cfg, device)
+
+    def observe(self, pos: Tensor, q_wxyz: Tensor) -> dict[str, Tensor]:
+        """Update with the tool pose (B, 3) m and (B, 4) wxyz; returns a dict of (B, ...) tensors.
+
+        Keys: ``lin_vel`` (B,3) m/s and ``ang_vel`` (B,3) rad/s (finite differences over ``dt``,
+        (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
+        controller's [F; M] from (6) and (11) (M = 0 unless ``cfg.torques``).
+        """
+        if self.prev_pos is None:
+            self.prev_pos, self.prev_quat = pos.clone(), q_wxyz.clone()
+        delta = pos - self.prev_pos
+        lin_vel = delta / self.dt
+        ang_vel = quat.angular_velocity(q_wxyz, self.prev_quat, self.dt)
+        self.prev_pos, self.prev_quat = pos.clone(), q_wxyz.clone()
+        speed = lin_vel.norm(dim=-1)
+        ang_speed = ang_vel.norm(dim=-1)
+        cfg = self.cfg
+        self.d_p = update_direction(self.d_p, delta, cfg.lam)
+        self.d_o = update_direction(self.d_o, ang_vel * self.dt, cfg.lam_o)
+        moving = self.detector.update(speed + cfg.gamma_on * ang_speed)
+        force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
+        if cfg.torques:
+            torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)
+        else:
+            torque = torch.zeros_like(force)
+        return {
+            "lin_vel": lin_vel,
+            "ang_vel": ang_vel,
+            "speed": speed,
+            "ang_speed": ang_speed,
+            "moving": moving,
+            "wrench": torch.cat([force, torque], dim=-1),
+        }

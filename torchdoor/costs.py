@@ -1,0 +1,80 @@
+"""Costs of a roll-out (paper Sec. III-B), batched over experiments.
+
+Intermediate cost, per learning sample of length ``learn_dt`` (an integral of (13)):
+
+    c_i(k) = w_v * | v_d - |p_dot(k)| | * learn_dt
+
+Terminal cost:
+
+    c_t = t_o                                             if the mechanism opened (s)
+    c_t = C_fail + w_f * (1 - clamp(phi / phi_d, 0, 1))   otherwise
+    c_t = C_fail + w_f                                    if the roll-out ended in a fault
+
+with ``C_fail = T + w_v * v_d * T``: the paper's ``10 (phi_d - phi)`` puts some failures below
+some successes (``DESIGN.md``: a door that never opens cost <= 5.2, a slow success ~5.8);
+``C_fail`` is the largest cost a success can reach (opening at the last instant, having stood
+still throughout), so every failure costs more than every success. Normalising by ``phi_d``
+makes one set of weights serve angles (rad) and distances (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from torchdoor.config import require
+
+
+@dataclass(frozen=True)
+class CostConfig:
+    """Weights of the costs.
+
+    Attributes:
+        speed_weight: w_v of the intermediate cost (paper: 10), per m/s.
+        fail_weight: w_f of the failure term (paper: 10), per fraction of the target.
+    """
+
+    speed_weight: float = 10.0
+    fail_weight: float = 10.0
+
+    def __post_init__(self) -> None:
+        require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
+        require(self.fail_weight > 0, "fail_weight", "must be > 0")
+
+    def failure_offset(self, episode_length: float, v_d: float) -> float:
+        """C_fail: the largest cost any successful roll-out can reach."""
+        return episode_length + self.speed_weight * v_d * episode_length
+
+
+def rollout_costs(
+    speed: Tensor,
+    success: Tensor,
+    time_to_open: Tensor,
+    final_opening: Tensor,
+    fault: Tensor,
+    target: float,
+    v_d: float,
+    learn_dt: float,
+    episode_length: float,
+    cfg: CostConfig,
+) -> tuple[Tensor, Tensor]:
+    """Intermediate and terminal costs.
+
+    Args:
+        speed: tool speed per learning sample (E, T), m/s, padded after the end.
+        success: (E,) bool. time_to_open: (E,) s. final_opening: (E,) rad or m.
+        fault: (E,) long, 0 = none.
+        target: phi_d (rad or m). v_d: desired speed (m/s). learn_dt, episode_length: s.
+
+    Returns:
+        ``step_costs`` (E, T) and ``terminal`` (E,), both > 0 where it matters for (22).
+    """
+    step = cfg.speed_weight * (v_d - speed).abs() * learn_dt
+    progress = (final_opening / target).clamp(0.0, 1.0)
+    c_fail = cfg.failure_offset(episode_length, v_d)
+    fail = c_fail + cfg.fail_weight * (1.0 - progress)
+    fail = torch.where(fault != 0, torch.full_like(fail, c_fail + cfg.fail_weight), fail)
+    terminal = torch.where(success, time_to_open.to(fail.dtype), fail)
+    return step, terminal

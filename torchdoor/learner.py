@@ -1,0 +1,284 @@
+"""Algorithm 1 for E independent experiments at once: the learning half (lines 15–20).
+
+:class:`Learner` holds the batched state of every experiment — RBF weights (E, D, M), the
+importance sampler, the random-number generator — and runs learning cycles: build a
+:class:`~torchdoor.agent.RolloutPlan` with fresh exploration noise, let a simulator run it, cost
+the result, encode the applied wrenches as RBF weights (19), keep the best roll-outs, update the
+weights with PI² (14), decay the noise, and (on schedule) run a greedy roll-out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
+
+import torch
+from torch import Tensor
+
+from torchdoor.agent import PolicyConfig, RolloutPlan
+from torchdoor.config import require
+from torchdoor.controller import ControllerConfig
+from torchdoor.costs import CostConfig, rollout_costs
+from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule
+from torchdoor.sim.rollout import FAULT_NONE, RolloutConfig, RolloutResult
+from torchdoor.sim.world import PhysicsSettings
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """PI² and exploration settings (paper Sec. III-B and IV).
+
+    Attributes:
+        rollouts: learning cycles per experiment (paper: 20).
+        sigma2: initial exploration variance (N^2; the paper's "sigma^2 = 50 (N)").
+        decay: alpha, the variance factor per roll-out (paper: 0.97).
+        noise: ``weights`` (one Gaussian draw per kernel and roll-out: smooth in time) or
+            ``time`` (a fresh draw each learning sample, as in Algorithm 1 lines 10–11).
+        h: PI² eliteness.
+        update: ``per_step`` (PI² with cost-to-go) or ``episodic`` (PI^BB on total cost).
+        time_weighting: PI²'s (T - k) weighting of the per-step updates.
+        sampler_size: L, roll-outs kept by the importance sampler.
+        greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
+    """
+
+    rollouts: int = 20
+    sigma2: float = 50.0
+    decay: float = 0.97
+    noise: Literal["weights", "time"] = "weights"
+    h: float = 10.0
+    update: Literal["per_step", "episodic"] = "per_step"
+    time_weighting: bool = True
+    sampler_size: int = 10
+    greedy_every: int = 1
+
+    def __post_init__(self) -> None:
+        require(self.rollouts >= 1, "rollouts", "must be >= 1")
+        require(self.sigma2 >= 0, "sigma2", "must be >= 0")
+        require(0 < self.decay <= 1, "decay", "must be in (0, 1]")
+        require(self.h > 0, "h", "must be > 0")
+        require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
+        require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The complete configuration of a learning run (``configs/learn.yaml``)."""
+
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    costs: CostConfig = field(default_factory=CostConfig)
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+
+
+class Simulator(Protocol):
+    def run(self, plan: RolloutPlan) -> RolloutResult: ...
+
+
+@dataclass
+class CycleRecord:
+    """What one learning cycle produced (tensors over experiments, shape (E,))."""
+
+    index: int
+    sigma2: float
+    terminal_cost: Tensor
+    total_cost: Tensor
+    success: Tensor
+    opening: Tensor
+    time_to_open: Tensor
+    fault: Tensor
+    controller_fraction: Tensor
+    greedy: dict[str, Tensor] | None = None
+
+
+class Learner:
+    """E independent experiments of Algorithm 1, batched.
+
+    Args:
+        config: run configuration.
+        target: the task's success opening phi_d (rad or m).
+        n_experiments: E.
+        n_dims: D, 3 (forces) or 6 (forces and torques).
+        seed: seed of the learner's generator (all exploration noise comes from it).
+    """
+
+    def __init__(
+        self, config: Config, target: float, n_experiments: int, n_dims: int = 3, seed: int = 0
+    ) -> None:
+        self.cfg = config
+        self.target = target
+        self.E = n_experiments
+        self.D = n_dims
+        self.M = config.policy.n_kernels
+        self.T = config.rollout.n_learn
+        self.basis = config.policy.basis()
+        rc = config.rollout
+        # learning sample k covers [k, k+1) * learn_dt; the fit uses the interval centres and the
+        # phase tables the interval ends (where the distance was recorded).
+        t_mid = (torch.arange(self.T) + 0.5) * rc.learn_dt
+        t_end = (torch.arange(self.T) + 1.0) * rc.learn_dt
+        a = config.policy.alpha_s
+        self.s_fit = torch.exp(-a * t_mid / rc.episode_length)
+        self.s_end = torch.exp(-a * t_end / rc.episode_length)
+        self.features = self.basis.features(self.s_fit)  # (T, M)
+        self.weights = torch.zeros(self.E, self.D, self.M)
+        self.sampler = ImportanceSampler(
+            self.E,
+            config.learner.sampler_size,
+            self.D,
+            self.M,
+            self.T,
+            extras={"distance": (self.T,), "phase": (self.T,)},
+        )
+        self.noise = NoiseSchedule(max(config.learner.sigma2, 1e-12), config.learner.decay)
+        self.pi2 = PI2(config.learner.h, config.learner.update, config.learner.time_weighting)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.rollout_index = 0
+        self.history: list[CycleRecord] = []
+
+    # ------------------------------------------------------------------ planning
+    def sigma2(self, index: int | None = None) -> float:
+        if self.cfg.learner.sigma2 == 0:
+            return 0.0
+        return float(self.noise.variance(self.rollout_index if index is None else index))
+
+    def plan(self, greedy: bool = False) -> RolloutPlan:
+        """The next roll-out's plan: current weights, fresh noise (unless greedy), phase tables."""
+        E, D, M, T = self.E, self.D, self.M, self.T
+        std = math.sqrt(self.sigma2())
+        wn = torch.zeros(E, D, M)
+        tn = torch.zeros(E, D, T)
+        if not greedy and std > 0:
+            if self.cfg.learner.noise == "weights":
+                wn = std * torch.randn(E, D, M, generator=self.generator)
+            else:
+                tn = std * torch.randn(E, D, T, generator=self.generator)
+        s = self.sampler
+        return RolloutPlan(
+            weights=self.weights.clone(),
+            time_noise=tn,
+            weight_noise=wn,
+            nu_table=s.extras["distance"].clone(),
+            s_table=s.extras["phase"].clone(),
+            terminal_cost=torch.where(s.valid, s.terminal_cost, torch.ones_like(s.terminal_cost)),
+            valid=s.valid.clone(),
+            greedy=greedy,
+            rollout_index=self.rollout_index,
+        )
+
+    # ------------------------------------------------------------------ costs
+    def costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
+        """Step costs (E, T) and terminal costs (E,) of a result."""
+        rc = self.cfg.rollout
+        return rollout_costs(
+            r.speed,
+            r.success,
+            r.time_to_open,
+            r.final_opening,
+            r.fault,
+            self.target,
+            self.cfg.controller.v_d,
+            rc.learn_dt,
+            rc.episode_length,
+            self.cfg.costs,
+        )
+
+    def encode(self, r: RolloutResult) -> Tensor:
+        """RBF weights (E, D, M) of the applied wrench (19), fitted on the time phase."""
+        y = r.wrench[:, :, : self.D].transpose(1, 2)  # (E, D, T)
+        return self.basis.fit(self.s_fit, y, ridge=1e-6)
+
+    # ------------------------------------------------------------------ learning
+    def learn_from(self, r: RolloutResult) -> CycleRecord:
+        """Lines 15–20 of Algorithm 1 for an exploration result; advances the roll-out index."""
+        step, terminal = self.costs(r)
+        w_applied = self.encode(r)
+        ok = torch.isfinite(w_applied).all(-1).all(-1) & torch.isfinite(step).all(-1)
+        self.sampler.add(
+            torch.nan_to_num(w_applied),
+            torch.nan_to_num(step, nan=1e6),
+            torch.where(ok, terminal, torch.full_like(terminal, float("inf"))),
+            extras={"distance": r.distance, "phase": self.s_end.expand(self.E, self.T)},
+        )
+        new = self.pi2.update(self.sampler, self.features)
+        has = self.sampler.valid.any(-1)
+        self.weights = torch.where(has.view(-1, 1, 1), new, self.weights)
+        rec = CycleRecord(
+            index=self.rollout_index,
+            sigma2=self.sigma2(),
+            terminal_cost=terminal,
+            total_cost=terminal + step.sum(-1),
+            success=r.success.clone(),
+            opening=r.final_opening.clone(),
+            time_to_open=r.time_to_open.clone(),
+            fault=r.fault.clone(),
+            controller_fraction=r.controller.mean(-1),
+        )
+        self.rollout_index += 1
+        self.history.append(rec)
+        return rec
+
+    def cycle(
+        self, sim: Simulator, callback: Callable[[CycleRecord], Any] | None = None
+    ) -> CycleRecord:
+        """One full learning cycle: exploration roll-out, update, greedy roll-out on schedule."""
+        explore = sim.run(self.plan(greedy=False))
+        rec = self.learn_from(explore)
+        if self.rollout_index % self.cfg.learner.greedy_every == 0:
+            g = sim.run(self.plan(greedy=True))
+            step, terminal = self.costs(g)
+            rec.greedy = {
+                "success": g.success & (g.fault == FAULT_NONE),
+                "terminal_cost": terminal,
+                "total_cost": terminal + step.sum(-1),
+                "opening": g.final_opening,
+                "time_to_open": g.time_to_open,
+                "fault": g.fault,
+            }
+        if callback is not None:
+            callback(rec)
+        return rec
+
+    # ------------------------------------------------------------------ results
+    def greedy_success_matrix(self) -> tuple[list[int], Tensor]:
+        """Indices (1-based roll-out counts) with a greedy evaluation, and successes (R_g, E)."""
+        idx = [rec.index + 1 for rec in self.history if rec.greedy is not None]
+        if not idx:
+            return [], torch.zeros(0, self.E, dtype=torch.bool)
+        mat = torch.stack([rec.greedy["success"] for rec in self.history if rec.greedy is not None])
+        return idx, mat
+
+    def rollouts_to_learn(self) -> list[int | None]:
+        """Per experiment: the first roll-out count after which every greedy evaluation succeeded."""
+        idx, mat = self.greedy_success_matrix()
+        out: list[int | None] = []
+        for e in range(self.E):
+            col = mat[:, e].tolist() if len(idx) else []
+            first: int | None = None
+            for j in range(len(col) - 1, -1, -1):
+                if col[j]:
+                    first = idx[j]
+                else:
+                    break
+            out.append(first)
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "weights": self.weights.clone(),
+            "sampler": self.sampler.state_dict(),
+            "generator": self.generator.get_state(),
+            "rollout_index": self.rollout_index,
+            "history": [dataclasses.asdict(h) for h in self.history],
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.weights = state["weights"].clone()
+        self.sampler.load_state_dict(state["sampler"])
+        self.generator.set_state(state["generator"])
+        self.rollout_index = int(state["rollout_index"])
+        self.history = [CycleRecord(**h) for h in state["history"]]

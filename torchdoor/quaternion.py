@@ -1,0 +1,283 @@
+"""Batched unit-quaternion algebra (paper Sec. II, eqs. 8-9).
+
+Conventions
+-----------
+* A quaternion is a tensor of shape ``(..., 4)`` in **[w, x, y, z]** order, i.e. the
+  paper's ``{eta, epsilon}`` with scalar part ``eta = w`` and vector part
+  ``epsilon = (x, y, z)``. PyBullet uses ``[x, y, z, w]``; convert with
+  :func:`from_xyzw` / :func:`to_xyzw`.
+* A quaternion ``q`` describes the orientation of a body frame B in the base frame A,
+  i.e. ``rotate(q, v_B) = v_A`` and ``to_matrix(q) = R_AB``.  Composition is the Hamilton
+  product: ``R(q1 * q2) = R(q1) @ R(q2)``.
+* ``log`` returns the *half* rotation vector (eq. 9): ``2 * log(q)`` is the rotation
+  vector ``axis * angle`` (radians).
+
+Every function works on arbitrary leading batch dimensions, takes dtype/device from its
+inputs and is differentiable (with finite gradients at the identity for ``log``/``exp``).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+__all__ = [
+    "angular_velocity",
+    "conjugate",
+    "exp",
+    "from_matrix",
+    "from_xyzw",
+    "identity",
+    "log",
+    "multiply",
+    "normalize",
+    "rotate",
+    "to_matrix",
+    "to_xyzw",
+]
+
+# Below this squared norm of the vector part / rotation vector a Taylor series is used.
+_SERIES_THRESHOLD_SQ = 1e-8
+
+
+def _check_last(x: Tensor, n: int, name: str) -> None:
+    if not isinstance(x, Tensor):
+        raise TypeError(f"{name} must be a torch.Tensor, got {type(x).__name__}")
+    if x.ndim < 1 or x.shape[-1] != n:
+        raise ValueError(f"{name} must have shape (..., {n}), got {tuple(x.shape)}")
+
+
+def identity(
+    *batch_shape: int, dtype: torch.dtype | None = None, device: torch.device | str | None = None
+) -> Tensor:
+    """Identity quaternion(s) ``[1, 0, 0, 0]`` of shape ``(*batch_shape, 4)``."""
+    q = torch.zeros(*batch_shape, 4, dtype=dtype, device=device)
+    q[..., 0] = 1.0
+    return q
+
+
+def multiply(q1: Tensor, q2: Tensor) -> Tensor:
+    """Hamilton product ``q1 * q2``.
+
+    Parameters
+    ----------
+    q1, q2 : Tensor, shape (..., 4)
+        Quaternions in [w, x, y, z] order; leading dimensions broadcast.
+
+    Returns
+    -------
+    Tensor, shape (broadcast(...), 4)
+        ``q1 * q2``; as rotations, apply ``q2`` first then ``q1``
+        (``to_matrix(q1 * q2) == to_matrix(q1) @ to_matrix(q2)``).
+    """
+    _check_last(q1, 4, "q1")
+    _check_last(q2, 4, "q2")
+    w1, x1, y1, z1 = q1.unbind(-1)
+    w2, x2, y2, z2 = q2.unbind(-1)
+    return torch.stack(
+        (
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ),
+        dim=-1,
+    )
+
+
+def conjugate(q: Tensor) -> Tensor:
+    """Quaternion conjugate ``{eta, -epsilon}``, shape (..., 4): inverse of a unit quaternion."""
+    _check_last(q, 4, "q")
+    return torch.cat((q[..., :1], -q[..., 1:]), dim=-1)
+
+
+def normalize(q: Tensor, eps: float = 1e-12) -> Tensor:
+    """Scale quaternions ``(..., 4)`` to unit norm (norm clamped below by ``eps``)."""
+    _check_last(q, 4, "q")
+    return q / q.norm(dim=-1, keepdim=True).clamp_min(eps)
+
+
+def log(q: Tensor) -> Tensor:
+    """Quaternion logarithm, eq. (9): ``arccos(eta) * epsilon / |epsilon|``.
+
+    Parameters
+    ----------
+    q : Tensor, shape (..., 4)
+        Unit quaternions [w, x, y, z] (a non-unit, non-zero ``q`` is treated as ``q / |q|``;
+        the real part ``log|q|`` is dropped).
+
+    Returns
+    -------
+    Tensor, shape (..., 3)
+        Half rotation vector ``axis * angle / 2`` (radians), in the frame in which ``q``'s
+        vector part is expressed. The double cover is resolved: for ``w < 0`` the
+        equivalent ``-q`` is used, so the result has norm ``<= pi/2`` (the short way).
+        Returns 0 at the identity.
+
+    Notes
+    -----
+    Computed as ``atan2(|eps|, w) / |eps| * eps`` (equal to ``arccos(w)`` for unit ``q``
+    but accurate near the identity), with the series
+    ``atan(x)/x = 1 - x^2/3 + x^4/5`` for tiny ``|eps|`` so that the gradient is finite
+    (``d log / d eps = I / w``) at the identity. At exactly ``w = 0`` (a rotation by pi)
+    the direction of the result is that of ``eps`` (the two short ways are equally long).
+    """
+    _check_last(q, 4, "q")
+    sign = torch.where(q[..., :1] < 0, -torch.ones_like(q[..., :1]), torch.ones_like(q[..., :1]))
+    q = q * sign
+    w = q[..., 0]
+    v = q[..., 1:]
+    n2 = (v * v).sum(-1)
+    small = n2 < _SERIES_THRESHOLD_SQ
+    n_safe = torch.sqrt(torch.where(small, torch.ones_like(n2), n2))
+    w_safe = torch.where(small, w, torch.ones_like(w))  # w > 0 whenever small (unit q)
+    x2 = n2 / (w_safe * w_safe)
+    series = (1.0 - x2 / 3.0 + x2 * x2 / 5.0) / w_safe
+    exact = torch.atan2(n_safe, w) / n_safe
+    factor = torch.where(small, series, exact)
+    return factor.unsqueeze(-1) * v
+
+
+def exp(v: Tensor) -> Tensor:
+    """Quaternion exponential, the inverse of :func:`log`.
+
+    Parameters
+    ----------
+    v : Tensor, shape (..., 3)
+        Half rotation vectors ``axis * angle / 2`` (radians).
+
+    Returns
+    -------
+    Tensor, shape (..., 4)
+        Unit quaternions ``[cos|v|, sin|v| * v/|v|]`` ([w, x, y, z]); identity for ``v = 0``.
+    """
+    _check_last(v, 3, "v")
+    t2 = (v * v).sum(-1)
+    small = t2 < _SERIES_THRESHOLD_SQ
+    t = torch.sqrt(torch.where(small, torch.ones_like(t2), t2))
+    sinc = torch.where(small, 1.0 - t2 / 6.0 + t2 * t2 / 120.0, torch.sin(t) / t)
+    cos = torch.where(small, 1.0 - t2 / 2.0 + t2 * t2 / 24.0, torch.cos(t))
+    return torch.cat((cos.unsqueeze(-1), sinc.unsqueeze(-1) * v), dim=-1)
+
+
+def angular_velocity(q_now: Tensor, q_prev: Tensor, dt: float | Tensor) -> Tensor:
+    """Angular velocity from two successive orientations, eq. (8).
+
+    ``omega = 2 * log(q_now * conj(q_prev)) / dt``.
+
+    Parameters
+    ----------
+    q_now, q_prev : Tensor, shape (..., 4)
+        Orientations of the body in the base frame at steps ``k`` and ``k-1``.
+    dt : float or Tensor broadcastable to (...,)
+        Sampling interval in seconds (the paper's eq. 8 omits it, i.e. gives rad/sample).
+
+    Returns
+    -------
+    Tensor, shape (..., 3)
+        Mean angular velocity over the interval in rad/s, expressed in the **base** frame.
+    """
+    _check_last(q_now, 4, "q_now")
+    _check_last(q_prev, 4, "q_prev")
+    rv = 2.0 * log(multiply(q_now, conjugate(q_prev)))
+    if isinstance(dt, Tensor):
+        dt = dt.unsqueeze(-1)
+    return rv / dt
+
+
+def from_xyzw(q: Tensor) -> Tensor:
+    """Reorder PyBullet ``[x, y, z, w]`` quaternions ``(..., 4)`` to ``[w, x, y, z]``."""
+    _check_last(q, 4, "q")
+    return torch.cat((q[..., 3:], q[..., :3]), dim=-1)
+
+
+def to_xyzw(q: Tensor) -> Tensor:
+    """Reorder ``[w, x, y, z]`` quaternions ``(..., 4)`` to PyBullet ``[x, y, z, w]``."""
+    _check_last(q, 4, "q")
+    return torch.cat((q[..., 1:], q[..., :1]), dim=-1)
+
+
+def to_matrix(q: Tensor) -> Tensor:
+    """Rotation matrices ``R_AB`` (..., 3, 3) of unit quaternions (..., 4) [w, x, y, z]."""
+    _check_last(q, 4, "q")
+    w, x, y, z = q.unbind(-1)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    rows = (
+        1 - 2 * (yy + zz),
+        2 * (xy - wz),
+        2 * (xz + wy),
+        2 * (xy + wz),
+        1 - 2 * (xx + zz),
+        2 * (yz - wx),
+        2 * (xz - wy),
+        2 * (yz + wx),
+        1 - 2 * (xx + yy),
+    )
+    return torch.stack(rows, dim=-1).reshape(*q.shape[:-1], 3, 3)
+
+
+def from_matrix(R: Tensor) -> Tensor:
+    """Unit quaternions (..., 4) [w, x, y, z] with ``w >= 0`` from rotation matrices (..., 3, 3).
+
+    Uses Shepperd's method (the best-conditioned of four candidate formulas is picked per
+    batch element), vectorised with ``gather``.
+    """
+    if not isinstance(R, Tensor) or R.ndim < 2 or R.shape[-2:] != (3, 3):
+        shape = tuple(R.shape) if isinstance(R, Tensor) else type(R).__name__
+        raise ValueError(f"R must have shape (..., 3, 3), got {shape}")
+    m00, m01, m02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
+    m10, m11, m12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
+    m20, m21, m22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    # 4 * (w^2, x^2, y^2, z^2)
+    diag = torch.stack(
+        (
+            1 + m00 + m11 + m22,
+            1 + m00 - m11 - m22,
+            1 - m00 + m11 - m22,
+            1 - m00 - m11 + m22,
+        ),
+        dim=-1,
+    )
+    # candidate k: 4 * q_k * q  (rows: k = w, x, y, z)
+    cands = torch.stack(
+        (
+            torch.stack((diag[..., 0], m21 - m12, m02 - m20, m10 - m01), dim=-1),
+            torch.stack((m21 - m12, diag[..., 1], m10 + m01, m02 + m20), dim=-1),
+            torch.stack((m02 - m20, m10 + m01, diag[..., 2], m21 + m12), dim=-1),
+            torch.stack((m10 - m01, m02 + m20, m21 + m12, diag[..., 3]), dim=-1),
+        ),
+        dim=-2,
+    )
+    k = diag.argmax(dim=-1, keepdim=True)  # (..., 1)
+    idx = k.unsqueeze(-1).expand(*k.shape[:-1], 1, 4)
+    best = cands.gather(-2, idx).squeeze(-2)  # (..., 4), = 4 q_k q
+    scale = torch.sqrt(diag.gather(-1, k).clamp_min(torch.finfo(R.dtype).tiny))  # 2 |q_k|
+    q = best / (2.0 * scale)
+    q = q * torch.where(q[..., :1] < 0, -torch.ones_like(q[..., :1]), torch.ones_like(q[..., :1]))
+    return normalize(q)
+
+
+def rotate(q: Tensor, v: Tensor) -> Tensor:
+    """Rotate vectors by unit quaternions: ``q * [0, v] * conj(q)``.
+
+    Parameters
+    ----------
+    q : Tensor, shape (..., 4)
+        Unit quaternions [w, x, y, z] (orientation of frame B in frame A).
+    v : Tensor, shape (..., 3)
+        Vectors expressed in frame B; leading dimensions broadcast with ``q``'s.
+
+    Returns
+    -------
+    Tensor, shape (broadcast(...), 3)
+        The same vectors expressed in frame A (``to_matrix(q) @ v``).
+    """
+    _check_last(q, 4, "q")
+    _check_last(v, 3, "v")
+    w = q[..., :1]
+    e = q[..., 1:]
+    e, v = torch.broadcast_tensors(e, v)
+    t = 2.0 * torch.linalg.cross(e, v, dim=-1)
+    return v + w * t + torch.linalg.cross(e, t, dim=-1)

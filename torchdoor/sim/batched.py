@@ -1,0 +1,286 @@
+"""The batched simulator: N worker processes x K worlds, one message per roll-out.
+
+:class:`BatchedSimulator` splits the E worlds of a learning cycle into contiguous shares, one per
+worker. A worker owns its share's PyBullet clients (created inside the worker, ``spawn`` start
+method) and runs whole roll-outs there with :func:`torchdoor.sim.rollout.run_rollouts`; only the
+plan and the recorded signals cross the process boundary (as numpy arrays). All randomness lives
+in the learner's plan, so a world's roll-out does not depend on how worlds are split between
+workers. With ``n_workers=0`` the worlds live in the calling process (no multiprocessing).
+
+A worker exception reaches the caller as :class:`WorkerError` with the worker's traceback; a
+worker that dies or stops answering within ``timeout`` seconds is restarted and its share of the
+roll-out is run again (the roll-out is a pure function of the plan, so the rerun is identical).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import logging
+import multiprocessing as mp
+import os
+import time
+import traceback
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+import numpy as np
+import torch
+
+from torchdoor.agent import PolicyConfig, RolloutPlan
+from torchdoor.controller import ControllerConfig
+from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
+from torchdoor.sim.task import TaskSpec
+from torchdoor.sim.world import PhysicsSettings, World
+
+log = logging.getLogger(__name__)
+
+
+class WorkerError(RuntimeError):
+    """A simulation worker failed; the message carries the worker's traceback."""
+
+
+@dataclass(frozen=True)
+class SimSetup:
+    """Everything a worker needs to build its worlds and run roll-outs (picklable)."""
+
+    task: TaskSpec
+    physics: PhysicsSettings
+    rollout: RolloutConfig
+    controller: ControllerConfig
+    policy: PolicyConfig
+
+
+def _plan_to_numpy(plan: RolloutPlan) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(plan):
+        v = getattr(plan, f.name)
+        out[f.name] = v.numpy() if isinstance(v, torch.Tensor) else v
+    return out
+
+
+def _plan_from_numpy(d: dict[str, Any]) -> RolloutPlan:
+    return RolloutPlan(
+        **{k: torch.from_numpy(v) if isinstance(v, np.ndarray) else v for k, v in d.items()}
+    )
+
+
+def _result_to_numpy(r: RolloutResult) -> dict[str, np.ndarray]:
+    return {f.name: getattr(r, f.name).numpy() for f in dataclasses.fields(r)}
+
+
+def _result_from_numpy(d: dict[str, np.ndarray]) -> RolloutResult:
+    return RolloutResult(**{k: torch.from_numpy(v) for k, v in d.items()})
+
+
+class _LocalShare:
+    """K worlds and their kinematics in the current process."""
+
+    def __init__(self, setup: SimSetup, n_worlds: int) -> None:
+        from torchdoor.kinematics import ArmKinematics
+
+        self.setup = setup
+        self.worlds = [World(setup.task, setup.physics) for _ in range(n_worlds)]
+        self.kin = ArmKinematics()
+
+    def run(self, plan: RolloutPlan) -> RolloutResult:
+        s = self.setup
+        return run_rollouts(self.worlds, self.kin, plan, s.rollout, s.controller, s.policy)
+
+    def close(self) -> None:
+        for w in self.worlds:
+            w.close()
+
+
+def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int, worker_id: int) -> None:
+    """Worker process: build K worlds, then answer ``("run", plan)`` until ``("stop",)``."""
+    torch.set_num_threads(1)
+    try:
+        share = _LocalShare(setup, n_worlds)
+        conn.send(("ready", os.getpid()))
+    except BaseException:
+        conn.send(("error", traceback.format_exc()))
+        return
+    try:
+        while True:
+            msg = conn.recv()
+            if msg[0] == "stop":
+                break
+            if msg[0] == "run":
+                try:
+                    result = share.run(_plan_from_numpy(msg[1]))
+                    conn.send(("ok", _result_to_numpy(result)))
+                except Exception:
+                    conn.send(("error", traceback.format_exc()))
+            elif msg[0] == "ping":
+                conn.send(("pong", os.getpid()))
+    except (EOFError, KeyboardInterrupt, BrokenPipeError):
+        pass
+    finally:
+        share.close()
+
+
+class _Worker:
+    def __init__(
+        self, ctx: Any, setup: SimSetup, n_worlds: int, worker_id: int, timeout: float
+    ) -> None:
+        self.setup, self.n_worlds, self.worker_id, self.timeout = (
+            setup,
+            n_worlds,
+            worker_id,
+            timeout,
+        )
+        self.ctx = ctx
+        self.start()
+
+    def start(self) -> None:
+        parent, child = self.ctx.Pipe()
+        self.conn = parent
+        self.proc = self.ctx.Process(
+            target=_worker_main,
+            args=(child, self.setup, self.n_worlds, self.worker_id),
+            daemon=True,
+            name=f"torchdoor-sim-{self.worker_id}",
+        )
+        self.proc.start()
+        child.close()
+        self.pending = True
+
+    def wait_ready(self) -> None:
+        kind, payload = self.receive(self.timeout)
+        if kind == "error":
+            raise WorkerError(f"simulation worker {self.worker_id} failed to start:\n{payload}")
+        self.pending = False
+
+    def send_plan(self, plan: RolloutPlan) -> None:
+        self.conn.send(("run", _plan_to_numpy(plan)))
+
+    def receive(self, timeout: float) -> tuple[str, Any]:
+        """Next message, or raise ``TimeoutError`` / ``EOFError`` if the worker is gone or hung."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self.conn.poll(0.2):
+                return self.conn.recv()
+            if not self.proc.is_alive():
+                # drain a last message sent just before exiting
+                if self.conn.poll(0):
+                    return self.conn.recv()
+                raise EOFError(f"worker {self.worker_id} died (exit code {self.proc.exitcode})")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"worker {self.worker_id} gave no answer within {timeout:.0f} s")
+
+    def stop(self) -> None:
+        with contextlib.suppress(Exception):
+            self.conn.send(("stop",))
+        self.proc.join(timeout=5)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join(timeout=5)
+        with contextlib.suppress(Exception):
+            self.conn.close()
+
+    def restart(self) -> None:
+        with contextlib.suppress(Exception):
+            self.proc.kill()
+        self.proc.join(timeout=5)
+        with contextlib.suppress(Exception):
+            self.conn.close()
+        self.start()
+        self.wait_ready()
+
+
+class BatchedSimulator:
+    """Run one roll-out in each of ``n_worlds`` worlds per call, across ``n_workers`` processes.
+
+    Args:
+        setup: task and configuration.
+        n_worlds: E, the number of worlds (one per experiment).
+        n_workers: processes; 0 runs every world in this process.
+        timeout: seconds a worker may take for one roll-out before it counts as hung.
+        max_restarts: restarts of dead or hung workers allowed per call before giving up.
+    """
+
+    def __init__(
+        self,
+        setup: SimSetup,
+        n_worlds: int,
+        n_workers: int = 0,
+        timeout: float = 300.0,
+        max_restarts: int = 3,
+    ) -> None:
+        if n_worlds < 1:
+            raise ValueError(f"n_worlds must be >= 1, got {n_worlds}")
+        self.setup = setup
+        self.n_worlds = n_worlds
+        self.n_workers = min(max(n_workers, 0), n_worlds)
+        self.timeout = timeout
+        self.max_restarts = max_restarts
+        self.restarts = 0
+        self._local: _LocalShare | None = None
+        self._workers: list[_Worker] = []
+        if self.n_workers == 0:
+            self._local = _LocalShare(setup, n_worlds)
+            self.shares = [slice(0, n_worlds)]
+        else:
+            bounds = np.linspace(0, n_worlds, self.n_workers + 1).round().astype(int)
+            self.shares = [
+                slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)
+            ]
+            ctx = mp.get_context("spawn")
+            try:
+                for i, sh in enumerate(self.shares):
+                    self._workers.append(_Worker(ctx, setup, sh.stop - sh.start, i, timeout))
+                for w in self._workers:
+                    w.wait_ready()
+            except BaseException:
+                self.close()
+                raise
+
+    def run(self, plan: RolloutPlan) -> RolloutResult:
+        """One roll-out per world; returns the results of all E worlds in order."""
+        if plan.n_worlds != self.n_worlds:
+            raise ValueError(f"plan is for {plan.n_worlds} worlds, simulator has {self.n_worlds}")
+        if self._local is not None:
+            return self._local.run(plan)
+        parts: list[RolloutResult | None] = [None] * len(self._workers)
+        for w, sh in zip(self._workers, self.shares, strict=True):
+            w.send_plan(plan.select(sh))
+        restarts = 0
+        for i, (w, sh) in enumerate(zip(self._workers, self.shares, strict=True)):
+            while parts[i] is None:
+                try:
+                    kind, payload = w.receive(self.timeout)
+                except (EOFError, TimeoutError, OSError) as exc:
+                    restarts += 1
+                    self.restarts += 1
+                    if restarts > self.max_restarts:
+                        raise WorkerError(
+                            f"giving up after {restarts - 1} restarts: {exc}"
+                        ) from exc
+                    log.warning("%s; restarting it and running its roll-outs again", exc)
+                    w.restart()
+                    w.send_plan(plan.select(sh))
+                    continue
+                if kind == "error":
+                    raise WorkerError(f"simulation worker {i} raised:\n{payload}")
+                parts[i] = _result_from_numpy(payload)
+        return RolloutResult.concat([p for p in parts if p is not None])
+
+    def worker_pids(self) -> list[int]:
+        return [w.proc.pid for w in self._workers if w.proc.pid is not None]
+
+    def close(self) -> None:
+        """Stop the workers (no orphans) or close the local worlds. Idempotent."""
+        for w in self._workers:
+            w.stop()
+        self._workers = []
+        if self._local is not None:
+            self._local.close()
+            self._local = None
+
+    def __enter__(self) -> BatchedSimulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

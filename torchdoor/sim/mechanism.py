@@ -1,0 +1,245 @@
+"""A latched mechanism in PyBullet: URDF generated from a :class:`TaskSpec`, latch and springs.
+
+PyBullet reads neither springs nor latches from URDF, so :class:`Mechanism` applies them each
+simulation step: the springs as joint torques, the latch by switching the opening joint's limits
+at run time (``changeDynamics(jointLowerLimit=..., jointUpperLimit=...)``), which held 30 N m in
+the measurements of ``DESIGN.md``. Mechanism bodies have visual shapes only (no collision shapes):
+the robot meets the mechanism through the grasp constraint alone, so the grasp cannot jam.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from torchdoor.sim.task import BodySpec, JointSpec, TaskSpec
+
+OPENING_FIRST_NAMES = ("opening", "handle")
+
+
+def _box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Principal inertias of a solid box about its centre (kg m^2)."""
+    a, b, c = size
+    return (
+        mass * (b * b + c * c) / 12.0,
+        mass * (a * a + c * c) / 12.0,
+        mass * (a * a + b * b) / 12.0,
+    )
+
+
+def _fmt(v: tuple[float, ...]) -> str:
+    return " ".join(f"{x:.6g}" for x in v)
+
+
+def _link_xml(name: str, body: BodySpec) -> str:
+    ixx, iyy, izz = _box_inertia(body.mass, body.size)
+    return f"""  <link name="{name}">
+    <inertial>
+      <origin xyz="{_fmt(body.offset)}" rpy="0 0 0"/>
+      <mass value="{body.mass:.6g}"/>
+      <inertia ixx="{ixx:.6e}" ixy="0" ixz="0" iyy="{iyy:.6e}" iyz="0" izz="{izz:.6e}"/>
+    </inertial>
+    <visual>
+      <origin xyz="{_fmt(body.offset)}" rpy="0 0 0"/>
+      <geometry><box size="{_fmt(body.size)}"/></geometry>
+      <material name="{name}_mat"><color rgba="{_fmt(body.color)}"/></material>
+    </visual>
+  </link>
+"""
+
+
+def _joint_xml(name: str, parent: str, child: str, joint: JointSpec) -> str:
+    n = math.sqrt(sum(a * a for a in joint.axis))
+    axis = tuple(a / n for a in joint.axis)
+    return f"""  <joint name="{name}" type="{joint.type}">
+    <parent link="{parent}"/>
+    <child link="{child}"/>
+    <origin xyz="{_fmt(joint.origin)}" rpy="0 0 0"/>
+    <axis xyz="{_fmt(axis)}"/>
+    <limit lower="{joint.lower:.6g}" upper="{joint.upper:.6g}" effort="10000" velocity="100"/>
+    <dynamics damping="{joint.damping:.6g}" friction="0"/>
+  </joint>
+"""
+
+
+def mechanism_urdf(task: TaskSpec) -> str:
+    """URDF text of the task's mechanism: a fixed ``frame`` link and two jointed bodies.
+
+    Joint 0 is the proximal joint and joint 1 the distal one (see ``TaskSpec.order``); the distal
+    link (index 1) is the one the robot grasps.
+    """
+    static = '    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+    frame_xml = f'  <link name="frame">\n{static}  </link>\n'
+    if task.frame is not None:
+        f = task.frame
+        frame_xml = f"""  <link name="frame">
+{static}    <visual>
+      <origin xyz="{_fmt(f.offset)}" rpy="0 0 0"/>
+      <geometry><box size="{_fmt(f.size)}"/></geometry>
+      <material name="frame_mat"><color rgba="{_fmt(f.color)}"/></material>
+    </visual>
+  </link>
+"""
+    if task.order == "opening_first":
+        first, second = (
+            ("opening", task.opening, task.panel),
+            ("handle", task.handle, task.handle_body),
+        )
+    else:
+        first, second = (
+            ("handle", task.handle, task.handle_body),
+            ("opening", task.opening, task.panel),
+        )
+    parts = ['<?xml version="1.0"?>\n', f'<robot name="{task.name}">\n', frame_xml]
+    parts.append(_link_xml(f"{first[0]}_body", first[2]))
+    parts.append(_link_xml(f"{second[0]}_body", second[2]))
+    parts.append(_joint_xml(f"{first[0]}_joint", "frame", f"{first[0]}_body", first[1]))
+    parts.append(
+        _joint_xml(f"{second[0]}_joint", f"{first[0]}_body", f"{second[0]}_body", second[1])
+    )
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def write_mechanism_urdf(task: TaskSpec, directory: str | Path | None = None) -> Path:
+    """Write :func:`mechanism_urdf` to a file (PyBullet loads URDF from paths only)."""
+    folder = (
+        Path(directory) if directory is not None else Path(tempfile.mkdtemp(prefix="torchdoor_"))
+    )
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{task.name}.urdf"
+    path.write_text(mechanism_urdf(task))
+    return path
+
+
+def mechanism_base_pose(task: TaskSpec) -> tuple[list[float], list[float]]:
+    """Pose of the mechanism frame in the robot's base frame: position (m), quaternion (xyzw)."""
+    yaw = math.radians(task.yaw_deg)
+    return list(task.position), [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
+
+
+class Mechanism:
+    """The task's mechanism loaded in one PyBullet client, with its latch and springs.
+
+    Joint coordinates are the task's: 0 is closed / at rest, positive opens / unlatches.
+    """
+
+    def __init__(self, client: int, task: TaskSpec, urdf_path: Path) -> None:
+        self.client = client
+        self.task = task
+        pos, orn = mechanism_base_pose(task)
+        self.body = pb.loadURDF(
+            str(urdf_path),
+            pos,
+            orn,
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
+        first_is_opening = task.order == "opening_first"
+        self.opening_joint = 0 if first_is_opening else 1
+        self.handle_joint = 1 if first_is_opening else 0
+        self.grip_link = 1
+        self._joints = [0, 1]
+        specs = [None, None]
+        specs[self.opening_joint] = task.opening
+        specs[self.handle_joint] = task.handle
+        self._specs: list[JointSpec] = specs  # type: ignore[assignment]
+        self._stiffness = np.array([s.spring_stiffness for s in self._specs])
+        self._rest = np.array([s.spring_rest for s in self._specs])
+        self._has_spring = bool(np.any(self._stiffness > 0))
+        for j in self._joints:
+            pb.changeDynamics(
+                self.body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
+            )
+        self.latched = True
+        self.latch_enabled = True
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, latched: bool = True) -> None:
+        """Put both joints at 0 (closed, handle at rest), engage the latch, set friction.
+
+        ``latched=False`` starts with the latch disengaged and disabled for the whole roll-out
+        (to test what the controller does with a free mechanism).
+        """
+        for j in self._joints:
+            pb.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=self.client)
+            pb.setJointMotorControl2(
+                self.body,
+                j,
+                pb.VELOCITY_CONTROL,
+                targetVelocity=0.0,
+                force=self._specs[j].friction,
+                physicsClientId=self.client,
+            )
+        self.latch_enabled = latched
+        if latched:
+            self._engage_latch(0.0)
+        else:
+            self._release_latch()
+
+    def joint_positions(self) -> tuple[float, float, float, float]:
+        """(opening, handle, opening velocity, handle velocity) in task coordinates."""
+        states = pb.getJointStates(self.body, self._joints, physicsClientId=self.client)
+        o, h = states[self.opening_joint], states[self.handle_joint]
+        return o[0], h[0], o[1], h[1]
+
+    # ------------------------------------------------------------------ per step
+    def pre_step(self) -> tuple[float, float]:
+        """Update latch and springs before ``stepSimulation``; returns (opening, handle)."""
+        states = pb.getJointStates(self.body, self._joints, physicsClientId=self.client)
+        pos = np.array([states[0][0], states[1][0]])
+        if self._has_spring:
+            torque = -self._stiffness * (pos - self._rest)
+            pb.setJointMotorControlArray(
+                self.body,
+                self._joints,
+                pb.TORQUE_CONTROL,
+                forces=torque.tolist(),
+                physicsClientId=self.client,
+            )
+        opening, handle = float(pos[self.opening_joint]), float(pos[self.handle_joint])
+        latch = self.task.latch
+        if not self.latch_enabled:
+            return opening, handle
+        if self.latched and handle >= latch.threshold:
+            self._release_latch()
+        elif not self.latched and handle < latch.threshold and opening < latch.relatch_below:
+            self._engage_latch(opening)
+        return opening, handle
+
+    def _engage_latch(self, opening: float) -> None:
+        spec = self.task.opening
+        upper = max(self.task.latch.play, opening)
+        pb.changeDynamics(
+            self.body,
+            self.opening_joint,
+            jointLowerLimit=spec.lower,
+            jointUpperLimit=upper,
+            physicsClientId=self.client,
+        )
+        self.latched = True
+
+    def _release_latch(self) -> None:
+        spec = self.task.opening
+        pb.changeDynamics(
+            self.body,
+            self.opening_joint,
+            jointLowerLimit=spec.lower,
+            jointUpperLimit=spec.upper,
+            physicsClientId=self.client,
+        )
+        self.latched = False
+
+    def grip_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """World pose of the grip point: position (3,) m and the grip link's quaternion (xyzw)."""
+        ls = pb.getLinkState(
+            self.body, self.grip_link, computeForwardKinematics=True, physicsClientId=self.client
+        )
+        pos, orn = pb.multiplyTransforms(ls[4], ls[5], self.task.grasp.grip, [0, 0, 0, 1])
+        return np.asarray(pos), np.asarray(orn)

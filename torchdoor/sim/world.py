@@ -1,0 +1,267 @@
+"""One simulated world: a PyBullet client with the LWR4, a mechanism and the grasp between them.
+
+:class:`World` owns its own ``DIRECT`` (or ``GUI``) client. :meth:`World.inner_step` is the
+paper's inner loop (1)-(2) at ``dt`` = 2 ms: with ``q_d = q`` the stiffness term vanishes and the
+commanded torque is ``tau = -D qdot + tau_c + g(q)``, ``tau_c`` being the outer loop's superposed
+torque (12), held between outer-loop updates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
+from torchdoor.sim.robot import Robot
+from torchdoor.sim.task import TaskSpec
+
+
+class GraspError(RuntimeError):
+    """No arm configuration reaches the task's handle within the tolerances."""
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """PyBullet settings shared by every world.
+
+    Attributes:
+        dt: simulation (inner-loop) step, s.
+        solver_iterations: constraint-solver iterations per step.
+        gravity: m/s^2 along -z.
+        grasp_max_force: force cap of the grasp constraint, N.
+    """
+
+    dt: float = 0.002
+    solver_iterations: int = 30
+    gravity: float = 9.81
+    grasp_max_force: float = 2000.0
+
+
+def _tool_orientation(task: TaskSpec) -> list[float]:
+    """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
+    yaw = math.radians(task.yaw_deg)
+    rot = np.array(
+        [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+    )
+    z = rot @ np.asarray(task.grasp.approach, dtype=float)
+    z /= np.linalg.norm(z)
+    x = rot @ np.asarray(task.grasp.tool_x, dtype=float)
+    x -= z * (x @ z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.stack([x, y, z], axis=1)
+    # rotation matrix -> quaternion (xyzw)
+    w = math.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    if w > 1e-6:
+        return [
+            (m[2, 1] - m[1, 2]) / (4 * w),
+            (m[0, 2] - m[2, 0]) / (4 * w),
+            (m[1, 0] - m[0, 1]) / (4 * w),
+            w,
+        ]
+    # 180-degree rotation: use the largest diagonal element
+    i = int(np.argmax(np.diag(m)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = math.sqrt(max(0.0, 1 + m[i, i] - m[j, j] - m[k, k])) * 2
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[i] = s / 4
+    q[j] = (m[j, i] + m[i, j]) / s
+    q[k] = (m[k, i] + m[i, k]) / s
+    q[3] = (m[k, j] - m[j, k]) / s
+    return q
+
+
+class World:
+    """LWR4 + mechanism + grasp in one PyBullet client.
+
+    Args:
+        task: the mechanism.
+        physics: PyBullet settings.
+        urdf_dir: where to write the mechanism URDF (a temporary folder if ``None``).
+        gui: open the PyBullet GUI instead of ``DIRECT``.
+    """
+
+    def __init__(
+        self,
+        task: TaskSpec,
+        physics: PhysicsSettings | None = None,
+        urdf_dir: str | Path | None = None,
+        gui: bool = False,
+    ) -> None:
+        self.task = task
+        self.physics = physics or PhysicsSettings()
+        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        pb.setGravity(0, 0, -self.physics.gravity, physicsClientId=self.client)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.physics.dt,
+            numSolverIterations=self.physics.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=self.client,
+        )
+        self.robot = Robot(self.client)
+        self.mechanism = Mechanism(self.client, task, write_mechanism_urdf(task, urdf_dir))
+        self.constraint: int | None = None
+        self.q_grasp = self.find_grasp()
+        self.time = 0.0
+
+    # ------------------------------------------------------------------ grasp
+    def find_grasp(self, tolerance: float = 1e-3) -> np.ndarray:
+        """Arm configuration (7,) rad with the tool at the grip point, by null-space IK.
+
+        PyBullet's damped least-squares IK is seeded with the task's ``rest_pose`` and iterated
+        with the arm teleported to each solution. Raises :class:`GraspError` when the pose is not
+        reached to ``tolerance`` (m) or the solution sits within 0.1 rad of a joint limit.
+        """
+        self.mechanism.reset()
+        target_pos, _ = self.mechanism.grip_pose()
+        target_orn = _tool_orientation(self.task)
+        rest = np.asarray(self.task.grasp.rest_pose, dtype=float)
+        r = self.robot
+        q = rest.copy()
+        r.reset(q)
+        margin = 0.1
+        lower, upper = r.lower + margin, r.upper - margin
+        sol = pb.calculateInverseKinematics(
+            r.body,
+            r.tool_link,
+            target_pos.tolist(),
+            target_orn,
+            lowerLimits=lower.tolist(),
+            upperLimits=upper.tolist(),
+            jointRanges=(upper - lower).tolist(),
+            restPoses=rest.tolist(),
+            maxNumIterations=200,
+            residualThreshold=1e-6,
+            physicsClientId=self.client,
+        )
+        q = np.clip(np.asarray(sol[: r.N_JOINTS]), lower, upper)
+        # Refine with damped least squares on the full pose; the null space pulls toward rest.
+        zeros = [0.0] * r.N_JOINTS
+        r_target = np.asarray(pb.getMatrixFromQuaternion(target_orn)).reshape(3, 3)
+        for _ in range(200):
+            r.reset(q)
+            pos, orn = r.tool_pose()
+            dpos = target_pos - pos
+            r_cur = np.asarray(pb.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
+            r_err = r_target @ r_cur.T  # world-frame rotation taking the tool to the target
+            cos = max(-1.0, min(1.0, (np.trace(r_err) - 1) / 2))
+            ang = math.acos(cos)
+            vee = np.array(
+                [r_err[2, 1] - r_err[1, 2], r_err[0, 2] - r_err[2, 0], r_err[1, 0] - r_err[0, 1]]
+            )
+            drot = vee / (2 * math.sin(ang)) * ang if ang > 1e-9 else 0.5 * vee
+            if np.linalg.norm(dpos) < tolerance * 1e-3 and abs(ang) < 1e-6:
+                break
+            lin, angj = pb.calculateJacobian(
+                r.body,
+                r.tool_link,
+                [0, 0, 0],
+                q.tolist(),
+                zeros,
+                zeros,
+                physicsClientId=self.client,
+            )
+            J = np.vstack([np.asarray(lin), np.asarray(angj)])
+            pinv = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(6))
+            null = np.eye(r.N_JOINTS) - pinv @ J
+            dq = pinv @ np.concatenate([dpos, drot]) + 0.1 * null @ (rest - q)
+            q = np.clip(q + dq, lower, upper)
+        r.reset(q)
+        pos, orn = r.tool_pose()
+        err = float(np.linalg.norm(pos - target_pos))
+        ang = 2 * math.acos(min(1.0, abs(float(np.dot(orn, target_orn)))))
+        if err > tolerance or ang > 0.01:
+            raise GraspError(
+                f"task '{self.task.name}': the arm cannot reach the grip point "
+                f"{np.round(target_pos, 3).tolist()} (base frame) with the requested tool "
+                f"orientation: best position error {err * 1000:.1f} mm, orientation error "
+                f"{math.degrees(ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
+                "change 'grasp.approach' / 'grasp.rest_pose'."
+            )
+        return q
+
+    def attach(self) -> None:
+        """Fix the tool to the grip link at their current relative pose (JOINT_FIXED)."""
+        if self.constraint is not None:
+            pb.removeConstraint(self.constraint, physicsClientId=self.client)
+        m, r = self.mechanism, self.robot
+        # createConstraint frames are relative to each link's centre-of-mass frame.
+        tool = pb.getLinkState(
+            r.body, r.tool_link, computeForwardKinematics=True, physicsClientId=self.client
+        )
+        grip = pb.getLinkState(
+            m.body, m.grip_link, computeForwardKinematics=True, physicsClientId=self.client
+        )
+        inv_pos, inv_orn = pb.invertTransform(grip[0], grip[1])
+        rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, tool[0], tool[1])
+        self.constraint = pb.createConstraint(
+            r.body,
+            r.tool_link,
+            m.body,
+            m.grip_link,
+            pb.JOINT_FIXED,
+            [0, 0, 0],
+            [0, 0, 0],
+            rel_pos,
+            [0, 0, 0, 1],
+            rel_orn,
+            physicsClientId=self.client,
+        )
+        pb.changeConstraint(
+            self.constraint, maxForce=self.physics.grasp_max_force, physicsClientId=self.client
+        )
+
+    def reset(self, latched: bool = True) -> None:
+        """Start a roll-out: mechanism closed (and latched), arm at the grasp pose, tool attached."""
+        self.mechanism.reset(latched)
+        self.robot.reset(self.q_grasp)
+        self.attach()
+        self.time = 0.0
+
+    # ------------------------------------------------------------------ stepping
+    def inner_step(self, tau_c: np.ndarray, damping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One inner-loop step (1)-(2): read q, qdot; apply -D qdot + tau_c + g(q); step.
+
+        Args:
+            tau_c: superposed joint torque (7,) N m from the outer loop.
+            damping: joint damping D (7,) N m s/rad.
+
+        Returns:
+            ``(q, qdot)`` read at the start of the step (7,), (7,).
+        """
+        q, qd = self.robot.state()
+        tau = -damping * qd + tau_c + self.robot.gravity(q)
+        self.robot.apply_torque(tau)
+        self.mechanism.pre_step()
+        pb.stepSimulation(physicsClientId=self.client)
+        self.time += self.physics.dt
+        return q, qd
+
+    def grasp_error(self) -> float:
+        """Distance (m) between the tool and the grip point: grasp slip."""
+        tool, _ = self.robot.tool_pose()
+        grip, _ = self.mechanism.grip_pose()
+        return float(np.linalg.norm(tool - grip))
+
+    def close(self) -> None:
+        """Disconnect the client (idempotent)."""
+        if self.client is not None and self.client >= 0:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            except pb.error:
+                pass
+            self.client = -1
+
+    def __del__(self) -> None:  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+__all__ = ["GraspError", "PhysicsSettings", "World", "mechanism_base_pose"]
