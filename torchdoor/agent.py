@@ -14,6 +14,7 @@ Everything is a torch tensor with a leading world dimension K; nothing here touc
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import torch
 from torch import Tensor
@@ -34,10 +35,14 @@ class PolicyConfig:
         width_factor: kernel width relative to the spacing of the centres.
         scale_by_phase: multiply the profile by s as (15) literally does (the fit (21) does not).
         gamma: weight of angular distance in nu (22), m/rad.
-        max_phase_lag: the auxiliary phase may lag the time phase by at most this factor in
-            time (s_a <= s_time(t / max_phase_lag)); 0 disables. Without it a robot that does not
-            move never advances its phase and repeats its first force for the whole roll-out.
+        max_phase_lag: the auxiliary phase advances at least at ``1 / max_phase_lag`` of the
+            canonical rate (18) from wherever it is; 0 disables. Without it a robot that does not
+            move never advances its phase and repeats one force for the whole roll-out.
         phase_alignment: use the distance-based auxiliary phase (22); ``False`` uses time.
+        blend: how the controller's wrench combines with the learned one while moving:
+            ``switch`` replaces it (Algorithm 1 as printed), ``add`` superposes it on the learned
+            profile, so that each roll-out's encoded wrench is the policy plus the controller's
+            correction and greedy roll-outs inherit what the controller added.
     """
 
     n_kernels: int = 10
@@ -47,6 +52,8 @@ class PolicyConfig:
     gamma: float = 0.1
     max_phase_lag: float = 2.0
     phase_alignment: bool = True
+    blend: Literal["switch", "add"] = "add"
+    hold: bool = True
 
     def __post_init__(self) -> None:
         require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
@@ -139,6 +146,8 @@ class Agent:
         K, D, _ = plan.weights.shape
         self.D = D
         self.nu = torch.zeros(K)
+        self.s_prev: Tensor | None = None
+        self.held = torch.zeros(K, 6)
         self.any_valid = bool(plan.valid.any())
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
         self.w = w
@@ -158,8 +167,10 @@ class Agent:
         s_j = phase_at_distance(self.nu, p.nu_table, p.s_table)
         s_a = auxiliary_phase(s_j, p.terminal_cost, p.valid, fallback=s_time)
         if self.cfg.max_phase_lag > 0:
-            floor = self.time_phase(t / self.cfg.max_phase_lag)
-            s_a = s_a.clamp(max=floor)
+            if self.s_prev is not None:
+                rate = self.cfg.alpha_s * dt / (self.T * self.cfg.max_phase_lag)
+                s_a = torch.minimum(s_a, self.s_prev * float(torch.exp(torch.tensor(-rate))))
+            self.s_prev = s_a
         return s_a
 
     def act(self, t: float, obs: dict[str, Tensor], dt: float) -> tuple[Tensor, Tensor, Tensor]:
@@ -181,7 +192,18 @@ class Agent:
         use_ctrl = torch.zeros(K, dtype=torch.bool)
         if not self.plan.greedy:
             use_ctrl = obs["moving"]
-            wrench = torch.where(use_ctrl.unsqueeze(-1), obs["wrench"], wrench)
+            ctrl = obs["wrench"]
+            if self.cfg.hold:
+                self.held = torch.where(use_ctrl.unsqueeze(-1), ctrl, self.held)
+                ctrl = torch.where(use_ctrl.unsqueeze(-1), ctrl, self.held)
+            if self.cfg.blend == "add":
+                wrench = wrench + torch.where(
+                    use_ctrl.unsqueeze(-1) | torch.tensor(self.cfg.hold),
+                    ctrl,
+                    torch.zeros_like(ctrl),
+                )
+            else:
+                wrench = torch.where(use_ctrl.unsqueeze(-1), ctrl, wrench)
         wrench = torch.cat(
             [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
             dim=-1,

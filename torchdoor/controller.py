@@ -45,6 +45,9 @@ class ControllerConfig:
         pinv_damping: damping of the pseudo-inverse in the null-space projector.
         torques: let the controller apply torques (11) too (otherwise forces only, as in the
             paper's experiments).
+        power_gate: count only motions the robot drives as "moving": the tool must move along
+            the force applied in the previous outer step (F . v > 0). A handle springing back
+            against the robot's push moves the tool against the force and is not amplified.
     """
 
     kp: float = 50.0
@@ -64,6 +67,7 @@ class ControllerConfig:
     null_damping: float = 0.5
     pinv_damping: float = 1e-2
     torques: bool = False
+    power_gate: bool = True
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -136,14 +140,20 @@ class MovingDetector:
         self._above = torch.zeros(batch, dtype=torch.long, device=device)
         self._below = torch.zeros(batch, dtype=torch.long, device=device)
 
-    def update(self, speed: Tensor) -> Tensor:
-        """Feed one speed sample (B,); returns the moving flags (B,) bool."""
-        self._above = torch.where(
-            speed > self.cfg.v_on, self._above + 1, torch.zeros_like(self._above)
-        )
-        self._below = torch.where(
-            speed < self.cfg.v_off, self._below + 1, torch.zeros_like(self._below)
-        )
+    def update(self, speed: Tensor, driven: Tensor | None = None) -> Tensor:
+        """Feed one speed sample (B,); returns the moving flags (B,) bool.
+
+        ``driven`` (B,) bool, if given, marks samples where the robot's own force drives the
+        motion; undriven samples count as "not moving" whatever their speed.
+        """
+        fast = speed > self.cfg.v_on
+        slow = speed < self.cfg.v_off
+        if driven is not None:
+            fast = fast & driven
+            slow = slow | ~driven
+        zero = torch.zeros_like(self._above)
+        self._above = torch.where(fast, self._above + 1, zero)
+        self._below = torch.where(slow, self._below + 1, zero)
         self.moving = torch.where(
             self.moving, self._below < self.cfg.n_off, self._above >= self.cfg.n_on
         )
@@ -197,8 +207,12 @@ class OuterLoop:
         self.prev_quat: Tensor | None = None
         self.detector = MovingDetector(batch, cfg, device)
 
-    def observe(self, pos: Tensor, q_wxyz: Tensor) -> dict[str, Tensor]:
+    def observe(
+        self, pos: Tensor, q_wxyz: Tensor, applied: Tensor | None = None
+    ) -> dict[str, Tensor]:
         """Update with the tool pose (B, 3) m and (B, 4) wxyz; returns a dict of (B, ...) tensors.
+
+        ``applied`` (B, 6) is the wrench applied during the last outer step (for the power gate).
 
         Keys: ``lin_vel`` (B,3) m/s and ``ang_vel`` (B,3) rad/s (finite differences over ``dt``,
         (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
@@ -215,7 +229,11 @@ class OuterLoop:
         cfg = self.cfg
         self.d_p = update_direction(self.d_p, delta, cfg.lam)
         self.d_o = update_direction(self.d_o, ang_vel * self.dt, cfg.lam_o)
-        moving = self.detector.update(speed + cfg.gamma_on * ang_speed)
+        driven = None
+        if cfg.power_gate and applied is not None:
+            power = (applied[:, :3] * lin_vel).sum(-1) + (applied[:, 3:] * ang_vel).sum(-1)
+            driven = power > 0
+        moving = self.detector.update(speed + cfg.gamma_on * ang_speed, driven)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         if cfg.torques:
             torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)

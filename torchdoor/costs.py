@@ -2,7 +2,7 @@
 
 Intermediate cost, per learning sample of length ``learn_dt`` (an integral of (13)):
 
-    c_i(k) = w_v * | v_d - |p_dot(k)| | * learn_dt
+    c_i(k) = (w_v * | v_d - |p_dot(k)| | + 1/2 R |u(k)|^2) * learn_dt
 
 Terminal cost:
 
@@ -10,7 +10,10 @@ Terminal cost:
     c_t = C_fail + w_f * (1 - clamp(phi / phi_d, 0, 1))   otherwise
     c_t = C_fail + w_f                                    if the roll-out ended in a fault
 
-with ``C_fail = T + w_v * v_d * T``: the paper's ``10 (phi_d - phi)`` puts some failures below
+and a faulty roll-out's intermediate costs are those of a tool that never moved.
+
+where u is the applied wrench (the control cost of (13), R = ``control_weight`` I), and
+``C_fail = T + (w_v v_d + R u_max^2 / 2) T``. The paper's ``10 (phi_d - phi)`` puts some failures below
 some successes (``DESIGN.md``: a door that never opens cost <= 5.2, a slow success ~5.8);
 ``C_fail`` is the largest cost a success can reach (opening at the last instant, having stood
 still throughout), so every failure costs more than every success. Normalising by ``phi_d``
@@ -34,22 +37,28 @@ class CostConfig:
     Attributes:
         speed_weight: w_v of the intermediate cost (paper: 10), per m/s.
         fail_weight: w_f of the failure term (paper: 10), per fraction of the target.
+        control_weight: R of the control cost in (13), per N^2 s. Among roll-outs that move
+            nothing it prefers the smaller forces, so the policy does not drift into pushing
+            ever harder against a stop.
     """
 
     speed_weight: float = 10.0
     fail_weight: float = 10.0
+    control_weight: float = 0.005
 
     def __post_init__(self) -> None:
         require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
         require(self.fail_weight > 0, "fail_weight", "must be > 0")
 
-    def failure_offset(self, episode_length: float, v_d: float) -> float:
+    def failure_offset(self, episode_length: float, v_d: float, max_wrench: float) -> float:
         """C_fail: the largest cost any successful roll-out can reach."""
-        return episode_length + self.speed_weight * v_d * episode_length
+        per_second = self.speed_weight * v_d + 0.5 * self.control_weight * max_wrench**2
+        return episode_length * (1.0 + per_second)
 
 
 def rollout_costs(
     speed: Tensor,
+    wrench: Tensor,
     success: Tensor,
     time_to_open: Tensor,
     final_opening: Tensor,
@@ -59,21 +68,29 @@ def rollout_costs(
     learn_dt: float,
     episode_length: float,
     cfg: CostConfig,
+    max_wrench: float,
 ) -> tuple[Tensor, Tensor]:
     """Intermediate and terminal costs.
 
     Args:
         speed: tool speed per learning sample (E, T), m/s, padded after the end.
+        wrench: applied wrench per learning sample (E, T, 6), N and N m.
         success: (E,) bool. time_to_open: (E,) s. final_opening: (E,) rad or m.
         fault: (E,) long, 0 = none.
         target: phi_d (rad or m). v_d: desired speed (m/s). learn_dt, episode_length: s.
+        max_wrench: the norm cap of the applied wrench (bounds the control cost).
 
     Returns:
         ``step_costs`` (E, T) and ``terminal`` (E,), both > 0 where it matters for (22).
     """
-    step = cfg.speed_weight * (v_d - speed).abs() * learn_dt
+    effort = 0.5 * cfg.control_weight * wrench.pow(2).sum(-1).clamp(max=max_wrench**2)
+    step = (cfg.speed_weight * (v_d - speed).abs() + effort) * learn_dt
+    # a fault voids the roll-out: it is charged as if the tool had stood still throughout, so
+    # no faulty roll-out can look cheaper than an honest failure
+    worst = (cfg.speed_weight * v_d + 0.5 * cfg.control_weight * max_wrench**2) * learn_dt
+    step = torch.where((fault != 0).unsqueeze(-1), torch.full_like(step, worst), step)
     progress = (final_opening / target).clamp(0.0, 1.0)
-    c_fail = cfg.failure_offset(episode_length, v_d)
+    c_fail = cfg.failure_offset(episode_length, v_d, max_wrench)
     fail = c_fail + cfg.fail_weight * (1.0 - progress)
     fail = torch.where(fault != 0, torch.full_like(fail, c_fail + cfg.fail_weight), fail)
     terminal = torch.where(success, time_to_open.to(fail.dtype), fail)

@@ -174,8 +174,10 @@ class Learner:
     def costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
         """Step costs (E, T) and terminal costs (E,) of a result."""
         rc = self.cfg.rollout
+        cc = self.cfg.controller
         return rollout_costs(
             r.speed,
+            r.wrench,
             r.success,
             r.time_to_open,
             r.final_opening,
@@ -185,6 +187,7 @@ class Learner:
             rc.learn_dt,
             rc.episode_length,
             self.cfg.costs,
+            math.hypot(cc.max_force, cc.max_torque),
         )
 
     def encode(self, r: RolloutResult) -> Tensor:

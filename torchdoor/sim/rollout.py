@@ -187,6 +187,7 @@ def run_rollouts(
     n_outer = T * rollout.outer_per_learn
     q = np.zeros((K, 7))
     qd = np.zeros((K, 7))
+    applied: torch.Tensor | None = None
 
     for step in range(n_outer):
         t = step * rollout.outer_dt
@@ -194,8 +195,9 @@ def run_rollouts(
             q[i], qd[i] = w.robot.state()
         q_t = torch.as_tensor(q, dtype=torch.float32)
         pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
-        obs = outer.observe(pos, quat_wxyz)
+        obs = outer.observe(pos, quat_wxyz, applied)
         wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
+        applied = wrench
         tau_n = posture_torque(
             q_t,
             torch.as_tensor(qd, dtype=torch.float32),
