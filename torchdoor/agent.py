@@ -53,7 +53,7 @@ class PolicyConfig:
     max_phase_lag: float = 2.0
     phase_alignment: bool = True
     blend: Literal["switch", "add"] = "add"
-    hold: bool = True
+    hold: Literal["none", "last", "accumulate"] = "accumulate"
 
     def __post_init__(self) -> None:
         require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
@@ -148,6 +148,8 @@ class Agent:
         self.nu = torch.zeros(K)
         self.s_prev: Tensor | None = None
         self.held = torch.zeros(K, 6)
+        self.last_ctrl = torch.zeros(K, 6)
+        self.prev_moving = torch.zeros(K, dtype=torch.bool)
         self.any_valid = bool(plan.valid.any())
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
         self.w = w
@@ -192,18 +194,23 @@ class Agent:
         use_ctrl = torch.zeros(K, dtype=torch.bool)
         if not self.plan.greedy:
             use_ctrl = obs["moving"]
+            moving = use_ctrl.unsqueeze(-1)
             ctrl = obs["wrench"]
-            if self.cfg.hold:
-                self.held = torch.where(use_ctrl.unsqueeze(-1), ctrl, self.held)
-                ctrl = torch.where(use_ctrl.unsqueeze(-1), ctrl, self.held)
-            if self.cfg.blend == "add":
-                wrench = wrench + torch.where(
-                    use_ctrl.unsqueeze(-1) | torch.tensor(self.cfg.hold),
-                    ctrl,
-                    torch.zeros_like(ctrl),
+            stopped = (self.prev_moving & ~use_ctrl).unsqueeze(-1)
+            if self.cfg.hold == "last":
+                self.held = torch.where(stopped, self.last_ctrl, self.held)
+            elif self.cfg.hold == "accumulate":
+                self.held = torch.where(
+                    stopped, clip_norm(self.held + self.last_ctrl, self.max_force), self.held
                 )
+            self.last_ctrl = torch.where(moving, ctrl, self.last_ctrl)
+            self.prev_moving = use_ctrl
+            if self.cfg.hold == "accumulate":
+                ctrl = ctrl + self.held
+            if self.cfg.blend == "add":
+                wrench = wrench + torch.where(moving, ctrl, self.held)
             else:
-                wrench = torch.where(use_ctrl.unsqueeze(-1), ctrl, wrench)
+                wrench = torch.where(moving, ctrl, wrench + self.held)
         wrench = torch.cat(
             [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
             dim=-1,

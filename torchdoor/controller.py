@@ -52,14 +52,14 @@ class ControllerConfig:
 
     kp: float = 50.0
     ko: float = 50.0
-    v_d: float = 0.15
+    v_d: float = 0.2
     omega_d: float = 0.5
     lam: float = 100.0
     lam_o: float = 10.0
     max_force: float = 40.0
     max_torque: float = 5.0
-    v_on: float = 0.04
-    v_off: float = 0.015
+    v_on: float = 0.02
+    v_off: float = 0.01
     n_on: int = 2
     n_off: int = 2
     gamma_on: float = 0.0

@@ -40,6 +40,12 @@ class LearnerConfig:
         h: PI² eliteness.
         update: ``per_step`` (PI² with cost-to-go) or ``episodic`` (PI^BB on total cost).
         time_weighting: PI²'s (T - k) weighting of the per-step updates.
+        encode: how a roll-out's applied wrench becomes RBF weights (19). ``time``: fit it on
+            the canonical time phase, as the paper does. ``aligned``: the exploration weights
+            (policy + noise) plus a ridge fit of what the controller added, on the auxiliary
+            phase at which each wrench was applied; kernels the roll-out never reached keep
+            the exploration weights instead of being re-timed.
+        ridge: regulariser of the ``aligned`` residual fit (toward no change).
         sampler_size: L, roll-outs kept by the importance sampler.
         greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
     """
@@ -51,6 +57,8 @@ class LearnerConfig:
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
     time_weighting: bool = True
+    encode: Literal["time", "aligned"] = "aligned"
+    ridge: float = 0.1
     sampler_size: int = 10
     greedy_every: int = 1
 
@@ -190,22 +198,33 @@ class Learner:
             math.hypot(cc.max_force, cc.max_torque),
         )
 
-    def encode(self, r: RolloutResult) -> Tensor:
-        """RBF weights (E, D, M) of the applied wrench (19), fitted on the time phase."""
+    def encode(self, r: RolloutResult, plan: RolloutPlan) -> Tensor:
+        """RBF weights (E, D, M) of the wrench applied in an exploration roll-out (19)."""
         y = r.wrench[:, :, : self.D].transpose(1, 2)  # (E, D, T)
-        return self.basis.fit(self.s_fit, y, ridge=1e-6)
+        if self.cfg.learner.encode == "time":
+            return self.basis.fit(self.s_fit, y, ridge=1e-6)
+        w_explore = plan.weights + plan.weight_noise
+        s = r.phase_mean  # (E, T)
+        policy = self.basis.evaluate(w_explore, s)  # (E, D, T)
+        return w_explore + self.basis.fit(s, y - policy, ridge=self.cfg.learner.ridge)
+
+    def _phase_table(self, r: RolloutResult) -> Tensor:
+        """Phase of a roll-out at the end of each learning interval, for (22)."""
+        if self.cfg.learner.encode == "time":
+            return self.s_end.expand(self.E, self.T)
+        return r.phase
 
     # ------------------------------------------------------------------ learning
-    def learn_from(self, r: RolloutResult) -> CycleRecord:
+    def learn_from(self, r: RolloutResult, plan: RolloutPlan) -> CycleRecord:
         """Lines 15–20 of Algorithm 1 for an exploration result; advances the roll-out index."""
         step, terminal = self.costs(r)
-        w_applied = self.encode(r)
+        w_applied = self.encode(r, plan)
         ok = torch.isfinite(w_applied).all(-1).all(-1) & torch.isfinite(step).all(-1)
         self.sampler.add(
             torch.nan_to_num(w_applied),
             torch.nan_to_num(step, nan=1e6),
             torch.where(ok, terminal, torch.full_like(terminal, float("inf"))),
-            extras={"distance": r.distance, "phase": self.s_end.expand(self.E, self.T)},
+            extras={"distance": r.distance, "phase": self._phase_table(r)},
         )
         new = self.pi2.update(self.sampler, self.features)
         has = self.sampler.valid.any(-1)
@@ -229,8 +248,9 @@ class Learner:
         self, sim: Simulator, callback: Callable[[CycleRecord], Any] | None = None
     ) -> CycleRecord:
         """One full learning cycle: exploration roll-out, update, greedy roll-out on schedule."""
-        explore = sim.run(self.plan(greedy=False))
-        rec = self.learn_from(explore)
+        plan = self.plan(greedy=False)
+        explore = sim.run(plan)
+        rec = self.learn_from(explore, plan)
         if self.rollout_index % self.cfg.learner.greedy_every == 0:
             g = sim.run(self.plan(greedy=True))
             step, terminal = self.costs(g)

@@ -98,7 +98,8 @@ class RolloutResult:
     speed: Tensor  # (K, T) tool speed, m/s
     ang_speed: Tensor  # (K, T) tool angular speed, rad/s
     distance: Tensor  # (K, T) travelled distance nu, m
-    phase: Tensor  # (K, T) auxiliary phase used
+    phase: Tensor  # (K, T) auxiliary phase used at the end of each learning interval
+    phase_mean: Tensor  # (K, T) mean auxiliary phase over each learning interval
     controller: Tensor  # (K, T) fraction of the interval the controller acted
     opening: Tensor  # (K, T) rad or m
     handle: Tensor  # (K, T) rad or m
@@ -169,6 +170,7 @@ def run_rollouts(
         "ang_speed": torch.zeros(K, T),
         "distance": torch.zeros(K, T),
         "phase": torch.zeros(K, T),
+        "phase_mean": torch.zeros(K, T),
         "controller": torch.zeros(K, T),
         "opening": torch.zeros(K, T),
         "handle": torch.zeros(K, T),
@@ -183,7 +185,7 @@ def run_rollouts(
     grasp_err = torch.zeros(K)
     active = [True] * K
     acc_wrench = torch.zeros(K, 6)
-    acc = {k: torch.zeros(K) for k in ("speed", "ang_speed", "controller")}
+    acc = {k: torch.zeros(K) for k in ("speed", "ang_speed", "controller", "phase")}
     n_outer = T * rollout.outer_per_learn
     q = np.zeros((K, 7))
     qd = np.zeros((K, 7))
@@ -211,6 +213,7 @@ def run_rollouts(
         acc["speed"] += obs["speed"]
         acc["ang_speed"] += obs["ang_speed"]
         acc["controller"] += use_ctrl.float()
+        acc["phase"] += s_a
         last_of_interval = (step + 1) % rollout.outer_per_learn == 0
 
         for i, w in enumerate(worlds):
@@ -247,6 +250,7 @@ def run_rollouts(
                 rec["controller"][i, k] = acc["controller"][i] / n
                 rec["distance"][i, k] = agent.nu[i]
                 rec["phase"][i, k] = s_a[i]
+                rec["phase_mean"][i, k] = acc["phase"][i] / n
                 rec["opening"][i, k] = opening if math.isfinite(opening) else 0.0
                 rec["handle"][i, k] = handle if math.isfinite(handle) else 0.0
                 rec["latched"][i, k] = w.mechanism.latched
