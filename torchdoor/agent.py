@@ -13,6 +13,7 @@ Everything is a torch tensor with a leading world dimension K; nothing here touc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -159,20 +160,32 @@ class Agent:
         return float(torch.exp(torch.tensor(-self.cfg.alpha_s * t / self.T)))
 
     def phase(self, t: float, speed: Tensor, ang_speed: Tensor, dt: float) -> Tensor:
-        """Advance nu by one outer step of length ``dt`` and return the auxiliary phase (K,)."""
+        """Advance nu by one outer step of length ``dt`` and return the auxiliary phase (K,).
+
+        Eq. (22) averages, with weights 1/c_t, the phases s_j(nu) at which the stored roll-outs
+        were at the current distance. A stored roll-out only informs distances it reached: one
+        that travelled less than nu is left out (clamping it to its final phase would throw the
+        new roll-out to the end of its profile as soon as it moves a little further). Where no
+        stored roll-out reached nu, the canonical time phase is used. The phase never moves
+        backward and, with ``max_phase_lag``, never advances slower than the canonical rate
+        divided by ``max_phase_lag``.
+        """
         self.nu = self.nu + (speed + self.cfg.gamma * ang_speed) * dt
         K = self.nu.shape[0]
         s_time = torch.full((K,), self.time_phase(t))
-        if not (self.cfg.phase_alignment and self.any_valid):
-            return s_time
-        p = self.plan
-        s_j = phase_at_distance(self.nu, p.nu_table, p.s_table)
-        s_a = auxiliary_phase(s_j, p.terminal_cost, p.valid, fallback=s_time)
-        if self.cfg.max_phase_lag > 0:
-            if self.s_prev is not None:
+        if self.cfg.phase_alignment and self.any_valid:
+            p = self.plan
+            s_j = phase_at_distance(self.nu, p.nu_table, p.s_table)
+            covered = p.valid & (p.nu_table[..., -1] >= self.nu.unsqueeze(-1))
+            s_a = auxiliary_phase(s_j, p.terminal_cost, covered, fallback=s_time)
+        else:
+            s_a = s_time
+        if self.s_prev is not None:
+            s_a = torch.minimum(s_a, self.s_prev)
+            if self.cfg.max_phase_lag > 0:
                 rate = self.cfg.alpha_s * dt / (self.T * self.cfg.max_phase_lag)
-                s_a = torch.minimum(s_a, self.s_prev * float(torch.exp(torch.tensor(-rate))))
-            self.s_prev = s_a
+                s_a = torch.minimum(s_a, self.s_prev * math.exp(-rate))
+        self.s_prev = s_a
         return s_a
 
     def act(self, t: float, obs: dict[str, Tensor], dt: float) -> tuple[Tensor, Tensor, Tensor]:

@@ -92,7 +92,10 @@ def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
         renormalisation removes the second-order drift of the discrete form.
     """
     proj = delta - d * (d * delta).sum(-1, keepdim=True)
-    new = d + lam * proj
+    # explicit Euler of (5) overshoots once lam |delta| > 1 and diverges past 2: limit the gain
+    # to 1 / |delta| (at most a turn onto the displacement); unchanged for lam |delta| <= 1
+    gain = (1.0 / delta.norm(dim=-1, keepdim=True).clamp_min(1e-12)).clamp(max=lam)
+    new = d + gain * proj
     norm = new.norm(dim=-1, keepdim=True)
     return torch.where(norm > 1e-12, new / norm.clamp_min(1e-12), d)
 

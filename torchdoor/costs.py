@@ -13,8 +13,9 @@ Terminal cost:
 and a faulty roll-out's intermediate costs are those of a tool that never moved.
 
 where u is the applied wrench (the control cost of (13), R = ``control_weight`` I), and
-``C_fail = T + (w_v v_d + R u_max^2 / 2) T``. The paper's ``10 (phi_d - phi)`` puts some failures below
-some successes (``DESIGN.md``: a door that never opens cost <= 5.2, a slow success ~5.8);
+``C_fail = T + (w_v v_d + R u_max^2 / 2) T``. The paper's ``10 (phi_d - phi)`` puts some
+failures below some successes (``DESIGN.md``: a door that never opens cost <= 5.2, a slow
+success ~5.8);
 ``C_fail`` is the largest cost a success can reach (opening at the last instant, having stood
 still throughout), so every failure costs more than every success. Normalising by ``phi_d``
 makes one set of weights serve angles (rad) and distances (m).

@@ -276,7 +276,7 @@ class Learner:
         return idx, mat
 
     def rollouts_to_learn(self) -> list[int | None]:
-        """Per experiment: the first roll-out count after which every greedy evaluation succeeded."""
+        """Per experiment: the roll-out count after which every greedy evaluation succeeded."""
         idx, mat = self.greedy_success_matrix()
         out: list[int | None] = []
         for e in range(self.E):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import itertools
 import logging
 import multiprocessing as mp
 import os
@@ -224,9 +225,7 @@ class BatchedSimulator:
             self.shares = [slice(0, n_worlds)]
         else:
             bounds = np.linspace(0, n_worlds, self.n_workers + 1).round().astype(int)
-            self.shares = [
-                slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)
-            ]
+            self.shares = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
             ctx = mp.get_context("spawn")
             try:
                 for i, sh in enumerate(self.shares):
@@ -243,28 +242,48 @@ class BatchedSimulator:
             raise ValueError(f"plan is for {plan.n_worlds} worlds, simulator has {self.n_worlds}")
         if self._local is not None:
             return self._local.run(plan)
-        parts: list[RolloutResult | None] = [None] * len(self._workers)
-        for w, sh in zip(self._workers, self.shares, strict=True):
-            w.send_plan(plan.select(sh))
+        if not self._workers:
+            raise RuntimeError("BatchedSimulator is closed")
+        n = len(self._workers)
+        parts: list[RolloutResult | None] = [None] * n
+        errors: list[str] = []
+        unsent: set[int] = set()
+        for i, (w, sh) in enumerate(zip(self._workers, self.shares, strict=True)):
+            try:
+                w.send_plan(plan.select(sh))
+            except OSError:  # BrokenPipeError/ConnectionResetError: died since the last call
+                unsent.add(i)
         restarts = 0
         for i, (w, sh) in enumerate(zip(self._workers, self.shares, strict=True)):
             while parts[i] is None:
                 try:
+                    if i in unsent:
+                        raise EOFError(f"worker {i} died before its plan could be sent")
                     kind, payload = w.receive(self.timeout)
                 except (EOFError, TimeoutError, OSError) as exc:
                     restarts += 1
                     self.restarts += 1
                     if restarts > self.max_restarts:
+                        # leave no worker with an unread reply behind
+                        for j in range(i, n):
+                            self._workers[j].restart()
                         raise WorkerError(
                             f"giving up after {restarts - 1} restarts: {exc}"
                         ) from exc
                     log.warning("%s; restarting it and running its roll-outs again", exc)
                     w.restart()
-                    w.send_plan(plan.select(sh))
+                    unsent.discard(i)
+                    try:
+                        w.send_plan(plan.select(sh))
+                    except OSError:
+                        unsent.add(i)
                     continue
                 if kind == "error":
-                    raise WorkerError(f"simulation worker {i} raised:\n{payload}")
+                    errors.append(f"simulation worker {i} raised:\n{payload}")
+                    break  # keep reading the other workers' replies: no stale message is left
                 parts[i] = _result_from_numpy(payload)
+        if errors:
+            raise WorkerError("\n".join(errors))
         return RolloutResult.concat([p for p in parts if p is not None])
 
     def worker_pids(self) -> list[int]:

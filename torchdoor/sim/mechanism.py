@@ -72,7 +72,10 @@ def mechanism_urdf(task: TaskSpec) -> str:
     Joint 0 is the proximal joint and joint 1 the distal one (see ``TaskSpec.order``); the distal
     link (index 1) is the one the robot grasps.
     """
-    static = '    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+    static = (
+        '    <inertial><mass value="0"/>'
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+    )
     frame_xml = f'  <link name="frame">\n{static}  </link>\n'
     if task.frame is not None:
         f = task.frame
@@ -152,6 +155,7 @@ class Mechanism:
         self._stiffness = np.array([s.spring_stiffness for s in self._specs])
         self._rest = np.array([s.spring_rest for s in self._specs])
         self._has_spring = bool(np.any(self._stiffness > 0))
+        self._stiffness_list, self._rest_list = self._stiffness.tolist(), self._rest.tolist()
         for j in self._joints:
             pb.changeDynamics(
                 self.body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
@@ -192,15 +196,16 @@ class Mechanism:
     # ------------------------------------------------------------------ per step
     def pre_step(self) -> tuple[float, float]:
         """Update latch and springs before ``stepSimulation``; returns (opening, handle)."""
-        states = pb.getJointStates(self.body, self._joints, physicsClientId=self.client)
-        pos = np.array([states[0][0], states[1][0]])
+        s0, s1 = pb.getJointStates(self.body, self._joints, physicsClientId=self.client)
+        pos = (s0[0], s1[0])
         if self._has_spring:
-            torque = -self._stiffness * (pos - self._rest)
+            k, rest = self._stiffness_list, self._rest_list
+            torque = [-k[0] * (pos[0] - rest[0]), -k[1] * (pos[1] - rest[1])]
             pb.setJointMotorControlArray(
                 self.body,
                 self._joints,
                 pb.TORQUE_CONTROL,
-                forces=torque.tolist(),
+                forces=torque,
                 physicsClientId=self.client,
             )
         opening, handle = float(pos[self.opening_joint]), float(pos[self.handle_joint])

@@ -51,7 +51,7 @@ class RolloutConfig:
     dt: float = 0.002
     outer_dt: float = 0.05
     learn_dt: float = 0.1
-    joint_damping: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.2)
+    joint_damping: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.04)
     joint_limit_margin: float = 0.02
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
@@ -75,15 +75,15 @@ class RolloutConfig:
     @property
     def n_learn(self) -> int:
         """Learning samples per roll-out (T)."""
-        return int(round(self.episode_length / self.learn_dt))
+        return round(self.episode_length / self.learn_dt)
 
     @property
     def inner_per_outer(self) -> int:
-        return int(round(self.outer_dt / self.dt))
+        return round(self.outer_dt / self.dt)
 
     @property
     def outer_per_learn(self) -> int:
-        return int(round(self.learn_dt / self.outer_dt))
+        return round(self.learn_dt / self.outer_dt)
 
 
 @dataclass
@@ -158,7 +158,7 @@ def run_rollouts(
         controller.max_force,
         controller.max_torque,
     )
-    damping = np.asarray(rollout.joint_damping)
+    damping = list(rollout.joint_damping)
     q_pref = torch.as_tensor(np.stack([w.q_grasp for w in worlds]), dtype=torch.float32)
     lower = worlds[0].robot.lower + rollout.joint_limit_margin
     upper = worlds[0].robot.upper - rollout.joint_limit_margin
@@ -207,7 +207,7 @@ def run_rollouts(
             controller.null_stiffness,
             controller.null_damping,
         )
-        tau_c = joint_torque(J, wrench, tau_n, controller.pinv_damping).numpy().astype(np.float64)
+        tau_c = joint_torque(J, wrench, tau_n, controller.pinv_damping).tolist()
 
         acc_wrench += wrench
         acc["speed"] += obs["speed"]

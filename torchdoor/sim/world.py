@@ -8,6 +8,7 @@ torque (12), held between outer-loop updates.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -217,7 +218,7 @@ class World:
         )
 
     def reset(self, latched: bool = True) -> None:
-        """Start a roll-out: mechanism closed (and latched), arm at the grasp pose, tool attached."""
+        """Start a roll-out: mechanism closed (latched), arm at the grasp pose, tool attached."""
         self.mechanism.reset(latched)
         self.robot.reset(self.q_grasp)
         self.attach()
@@ -228,19 +229,29 @@ class World:
         """One inner-loop step (1)-(2): read q, qdot; apply -D qdot + tau_c + g(q); step.
 
         Args:
-            tau_c: superposed joint torque (7,) N m from the outer loop.
-            damping: joint damping D (7,) N m s/rad.
+            tau_c: superposed joint torque (7,) N m from the outer loop (sequence of floats).
+            damping: joint damping D (7,) N m s/rad (sequence of floats).
 
         Returns:
             ``(q, qdot)`` read at the start of the step (7,), (7,).
         """
-        q, qd = self.robot.state()
-        tau = -damping * qd + tau_c + self.robot.gravity(q)
-        self.robot.apply_torque(tau)
+        # plain floats: numpy on 7-vectors costs more than the arithmetic (measured +10-25 %)
+        r, c = self.robot, self.client
+        states = pb.getJointStates(r.body, r.joints, physicsClientId=c)
+        q = [s[0] for s in states]
+        qd = [s[1] for s in states]
+        g = pb.calculateInverseDynamics(r.body, q, r._zeros, r._zeros, physicsClientId=c)
+        tau = [
+            min(max(-d * v + t + gg, -lm), lm)
+            for d, v, t, gg, lm in zip(damping, qd, tau_c, g, r.torque_limit_list, strict=True)
+        ]
+        pb.setJointMotorControlArray(
+            r.body, r.joints, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c
+        )
         self.mechanism.pre_step()
-        pb.stepSimulation(physicsClientId=self.client)
+        pb.stepSimulation(physicsClientId=c)
         self.time += self.physics.dt
-        return q, qd
+        return np.asarray(q), np.asarray(qd)
 
     def grasp_error(self) -> float:
         """Distance (m) between the tool and the grip point: grasp slip."""
@@ -251,17 +262,13 @@ class World:
     def close(self) -> None:
         """Disconnect the client (idempotent)."""
         if self.client is not None and self.client >= 0:
-            try:
+            with contextlib.suppress(pb.error):
                 pb.disconnect(physicsClientId=self.client)
-            except pb.error:
-                pass
             self.client = -1
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        try:
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:
-            pass
 
 
 __all__ = ["GraspError", "PhysicsSettings", "World", "mechanism_base_pose"]

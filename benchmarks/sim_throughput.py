@@ -1,0 +1,220 @@
+"""Simulation throughput: bare PyBullet stepping against the full closed loop, 1 and 2 processes.
+
+For each number of processes P and worlds per process K this measures world-steps per second
+(one world-step = one 2 ms ``stepSimulation`` of one world) of
+
+(a) **bare**: ``stepSimulation`` of the same worlds as the workers build (LWR4 + mechanism +
+    grasp constraint, gravity on; no controller, no torques, no state reads), K separate DIRECT
+    clients per process;
+(b) **closed loop**: :func:`torchdoor.sim.rollout.run_rollouts` with the batched torch
+    controller and pytorch-kinematics Jacobians, a zero-weight, zero-noise plan and the latched
+    door, so every roll-out runs its full length.
+
+Every process is started with ``spawn`` (as the simulator's workers are), calls
+``torch.set_num_threads(1)``, builds its K worlds, warms up, and waits at a barrier; each process
+times its own worlds, and the aggregate is total world-steps / (last end - first start). The
+table reports the ratio (b)/(a) and the P-process scaling of (b) against 1 process at the same K.
+Issue targets: ratio >= 0.6, 2-process scaling >= 1.8x.
+
+    python benchmarks/sim_throughput.py                  # 2 s simulated per measurement
+    python benchmarks/sim_throughput.py --ks 8 --procs 1 --seconds 4
+    python benchmarks/sim_throughput.py --profile 8      # cProfile of run_rollouts, K = 8
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import multiprocessing as mp
+import os
+import pstats
+import time
+from typing import Any
+
+
+def _build(task_name: str, k: int, seconds: float):
+    """K worlds, kinematics, configs and a zero plan (imports inside: spawn-safe)."""
+    import torch
+
+    from torchdoor.kinematics import ArmKinematics
+    from torchdoor.learner import Config, Learner, LearnerConfig
+    from torchdoor.sim.rollout import RolloutConfig
+    from torchdoor.sim.task import load_task
+    from torchdoor.sim.world import World
+
+    torch.set_num_threads(1)
+    task = load_task(task_name)
+    cfg = Config(learner=LearnerConfig(sigma2=0.0), rollout=RolloutConfig(episode_length=seconds))
+    worlds = [World(task, cfg.physics) for _ in range(k)]
+    plan = Learner(cfg, task.target, k, seed=0).plan()
+    return worlds, ArmKinematics(), cfg, plan
+
+
+def _bare(worlds: list, n_steps: int) -> tuple[int, float, float]:
+    import pybullet as pb
+
+    for w in worlds:
+        w.reset()
+    clients = [w.client for w in worlds]
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        for c in clients:
+            pb.stepSimulation(physicsClientId=c)
+    t1 = time.perf_counter()
+    return n_steps * len(worlds), t0, t1
+
+
+def _closed(worlds: list, kin: Any, cfg: Any, plan: Any) -> tuple[int, float, float, int]:
+    from torchdoor.sim.rollout import run_rollouts
+
+    rc = cfg.rollout
+    t0 = time.perf_counter()
+    res = run_rollouts(worlds, kin, plan, rc, cfg.controller, cfg.policy)
+    t1 = time.perf_counter()
+    per_sample = rc.outer_per_learn * rc.inner_per_outer
+    steps = int(res.length.sum()) * per_sample
+    short = int((res.length < rc.n_learn).sum())  # roll-outs that ended early
+    return steps, t0, t1, short
+
+
+def _measure_process(
+    rank: int, task_name: str, ks: list[int], seconds: float, barrier: Any, queue: Any
+) -> None:
+    """One benchmark process: for every K, (a) then (b), each started at a common barrier."""
+    import dataclasses
+
+    from torchdoor.sim.rollout import RolloutConfig
+
+    for k in ks:
+        worlds, kin, cfg, plan = _build(task_name, k, seconds)
+        # warm-up: a short closed-loop roll-out (first pytorch-kinematics calls, allocations)
+        warm = dataclasses.replace(cfg, rollout=RolloutConfig(episode_length=0.2))
+        _closed(worlds, kin, warm, plan)  # (its noise table is longer than needed: fine)
+        n_steps = round(seconds / cfg.rollout.dt)
+        barrier.wait()
+        steps_a, a0, a1 = _bare(worlds, n_steps)
+        barrier.wait()
+        steps_b, b0, b1, short = _closed(worlds, kin, cfg, plan)
+        queue.put((rank, k, steps_a, a0, a1, steps_b, b0, b1, short))
+        for w in worlds:
+            w.close()
+
+
+def _spin(n: int, barrier: Any, queue: Any) -> None:
+    barrier.wait()
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i & 7
+    queue.put((t0, time.perf_counter()))
+
+
+def cpu_scaling(procs: int, n: int = 3_000_000) -> float:
+    """Throughput of a pure-Python loop in ``procs`` processes relative to one: the parallelism
+    this machine gives right now (other load on the cores shows up here, not only in PyBullet)."""
+    ctx = mp.get_context("spawn")
+    rates = []
+    for p in (1, procs):
+        barrier, queue = ctx.Barrier(p), ctx.Queue()
+        ps = [ctx.Process(target=_spin, args=(n, barrier, queue)) for _ in range(p)]
+        for proc in ps:
+            proc.start()
+        spans = [queue.get(timeout=120) for _ in range(p)]
+        for proc in ps:
+            proc.join()
+        rates.append(p * n / (max(e for _, e in spans) - min(s for s, _ in spans)))
+    return rates[1] / rates[0]
+
+
+def run_config(task_name: str, procs: int, ks: list[int], seconds: float) -> dict[int, dict]:
+    """Aggregate world-steps/s for ``procs`` processes at every K."""
+    ctx = mp.get_context("spawn")
+    barrier = ctx.Barrier(procs)
+    queue = ctx.Queue()
+    ps = [
+        ctx.Process(target=_measure_process, args=(r, task_name, ks, seconds, barrier, queue))
+        for r in range(procs)
+    ]
+    for p in ps:
+        p.start()
+    rows: dict[int, list] = {k: [] for k in ks}
+    for _ in range(procs * len(ks)):
+        _rank, k, *rest = queue.get(timeout=1200)
+        rows[k].append(rest)
+    for p in ps:
+        p.join()
+        if p.exitcode != 0:
+            raise RuntimeError(f"benchmark process failed with exit code {p.exitcode}")
+    out = {}
+    for k, rs in rows.items():
+        sa = sum(r[0] for r in rs)
+        ta = max(r[2] for r in rs) - min(r[1] for r in rs)
+        sb = sum(r[3] for r in rs)
+        tb = max(r[5] for r in rs) - min(r[4] for r in rs)
+        out[k] = {"bare": sa / ta, "closed": sb / tb, "short": sum(r[6] for r in rs)}
+    return out
+
+
+def profile(task_name: str, k: int, seconds: float, top: int) -> None:
+    """cProfile one closed-loop run_rollouts call with K worlds in this process."""
+    worlds, kin, cfg, plan = _build(task_name, k, seconds)
+    _closed(worlds, kin, cfg, plan)  # warm-up
+    prof = cProfile.Profile()
+    prof.enable()
+    steps, t0, t1, _ = _closed(worlds, kin, cfg, plan)
+    prof.disable()
+    print(f"\nprofile: K={k}, {seconds} s simulated, {steps / (t1 - t0):.0f} world-steps/s\n")
+    buf = io.StringIO()
+    stats = pstats.Stats(prof, stream=buf).sort_stats("tottime")
+    stats.print_stats(top)
+    print(buf.getvalue())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--task", default="door", help="task name (configs/tasks) [door]")
+    ap.add_argument("--ks", type=int, nargs="+", default=[1, 8, 32], help="worlds per process")
+    ap.add_argument("--procs", type=int, nargs="+", default=[1, 2], help="process counts")
+    ap.add_argument("--seconds", type=float, default=2.0, help="simulated s per measurement [2]")
+    ap.add_argument("--profile", type=int, metavar="K", help="only cProfile run_rollouts with K")
+    ap.add_argument("--top", type=int, default=25, help="profile rows [25]")
+    args = ap.parse_args()
+
+    if args.profile:
+        import torch
+
+        torch.set_num_threads(1)
+        profile(args.task, args.profile, args.seconds, args.top)
+        return
+
+    t_start = time.perf_counter()
+    load0 = os.getloadavg()[0]
+    spin = {p: cpu_scaling(p) for p in args.procs if p > 1}
+    results = {p: run_config(args.task, p, args.ks, args.seconds) for p in args.procs}
+    base = results.get(1)
+    print(
+        f"\nSimulation throughput, task `{args.task}`, {args.seconds:g} s simulated per "
+        f"measurement, {os.cpu_count()} CPUs (world-steps/s, 1 step = 2 ms)\n"
+    )
+    print("| processes | K | bare steps/s | closed-loop steps/s | ratio (b)/(a) | scaling of (b) |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for p, res in results.items():
+        for k in args.ks:
+            r = res[k]
+            scale = f"{r['closed'] / base[k]['closed']:.2f}x" if base and p != 1 else "-"
+            note = f" ({r['short']} ended early)" if r["short"] else ""
+            print(
+                f"| {p} | {k} | {r['bare']:,.0f} | {r['closed']:,.0f}{note} | "
+                f"{r['closed'] / r['bare']:.2f} | {scale} |"
+            )
+    for p, sc in spin.items():
+        print(f"\nCPU check: a pure-Python loop in {p} processes ran {sc:.2f}x one process", end="")
+    print(
+        f"\n1-min load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after; "
+        f"total wall time {time.perf_counter() - t_start:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+# torchdoor learner settings: one set for every task, as in the paper.
+# Paper values (Sec. IV) are marked "paper"; the rest are unstated there and chosen here.
+# Any key can be overridden on the command line: --set learner.sigma2=30 --set controller.v_d=0.15
+learner:
+  rollouts: 20          # paper: 20 roll-outs per experiment
+  sigma2: 50.0          # paper: initial exploration variance 50 (taken as N^2)
+  decay: 0.97           # paper: alpha
+  noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
+  h: 10.0               # PI^2 eliteness
+  update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
+  time_weighting: true
+  encode: aligned       # see torchdoor/learner.py; "time" = the paper's fit on the time phase
+  ridge: 1.0
+  sampler_size: 10      # importance sampler length L
+  greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
+controller:
+  kp: 50.0              # paper: Kp = 50 I  (N per m/s)
+  ko: 50.0              # paper: Ko = 50 I  (N m per rad/s)
+  v_d: 0.2              # desired tool speed, m/s
+  omega_d: 0.5          # desired angular speed, rad/s
+  lam: 100.0            # direction filter (5) bandwidth, 1/m
+  lam_o: 10.0           # direction filter (10) bandwidth, 1/rad
+  max_force: 40.0       # N
+  max_torque: 5.0       # N m
+  v_on: 0.02            # "moving" once faster than this for n_on outer steps (m/s)
+  v_off: 0.01           # "stopped" once slower than this for n_off outer steps (m/s)
+  n_on: 2
+  n_off: 2
+  power_gate: true      # only motions along the applied force count as moving
+  null_stiffness: 5.0   # posture keeping (12), N m/rad
+  null_damping: 0.5
+  torques: false        # the paper's tasks needed forces only
+policy:
+  n_kernels: 10
+  alpha_s: 3.0          # canonical system (18): s(T) = exp(-3)
+  width_factor: 1.0
+  scale_by_phase: false # eq. (15) multiplies by s, the fit (21) does not
+  gamma: 0.1            # weight of angular distance in nu (22), m/rad
+  max_phase_lag: 2.0
+  phase_alignment: true # distance-based auxiliary phase (22)
+  blend: add            # "switch" = Algorithm 1 as printed
+  hold: accumulate      # "none" = Algorithm 1 as printed
+rollout:
+  episode_length: 6.0   # s
+  dt: 0.002             # paper: inner loop 0.002 s
+  outer_dt: 0.05        # paper: outer loop 0.05 s
+  learn_dt: 0.1         # paper: learning signals at 0.1 s
+costs:
+  speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
+  fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
+  control_weight: 0.005 # R of (13), per N^2 s

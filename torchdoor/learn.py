@@ -1,0 +1,372 @@
+"""``python -m torchdoor.learn``: learn to open a mechanism (Algorithm 1), E experiments at once.
+
+Example::
+
+    python -m torchdoor.learn --task door --experiments 20 --rollouts 20 --workers 2 \\
+        --seed 0 --logdir runs/door
+
+Writes ``DIR/summary.json``, ``DIR/policy.pt``, ``DIR/config.yaml``, TensorBoard events, the
+paper's Fig. 2 and Fig. 4 as PNG, and ``DIR/checkpoint.pt`` after every roll-out (atomically), so
+that an interrupted run continues with ``--resume DIR`` and ends with the same summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+
+from torchdoor.config import ConfigError, apply_overrides, from_mapping, load_yaml, to_dict
+from torchdoor.learner import Config, Learner
+from torchdoor.paths import CONFIGS_DIR
+from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
+from torchdoor.sim.task import TaskSpec, load_task, task_path
+from torchdoor.sim.world import GraspError
+
+log = logging.getLogger("torchdoor")
+DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
+
+
+@dataclass
+class RunResult:
+    """What :func:`run` returns: the summary (as written to summary.json) and the learner."""
+
+    summary: dict[str, Any]
+    learner: Learner
+    logdir: Path
+
+
+def load_config(
+    path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
+) -> Config:
+    """Learner configuration from a YAML file plus ``key=value`` overrides."""
+    data: dict[str, Any] = load_yaml(path) if path is not None else {}
+    source = str(path) if path is not None else "<defaults>"
+    if overrides:
+        try:
+            apply_overrides(data, overrides)
+        except ConfigError:
+            raise
+        source += " + --set"
+    return from_mapping(Config, data, source=source)
+
+
+def _atomic_save(obj: Any, path: Path) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def _atomic_write_text(text: str, path: Path) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def summarize(
+    learner: Learner, task: TaskSpec, seed: int, wall_time: float, n_workers: int
+) -> dict[str, Any]:
+    """The run's summary: success rate, roll-outs to learn per experiment, timings."""
+    rtl = learner.rollouts_to_learn()
+    learned = [r for r in rtl if r is not None]
+    t = torch.tensor(learned, dtype=torch.float64) if learned else torch.zeros(0)
+    greedy_idx, greedy = learner.greedy_success_matrix()
+    return {
+        "task": task.name,
+        "experiments": learner.E,
+        "rollouts": learner.rollout_index,
+        "seed": seed,
+        "workers": n_workers,
+        "success_rate": len(learned) / learner.E,
+        "rollouts_to_learn": rtl,
+        "mean_rollouts_to_learn": float(t.mean()) if learned else None,
+        "std_rollouts_to_learn": float(t.std(unbiased=False)) if learned else None,
+        "greedy_evaluated_after": greedy_idx,
+        "greedy_success_rate": [float(v) for v in greedy.float().mean(1)] if greedy_idx else [],
+        "final_greedy_success": [bool(v) for v in greedy[-1]] if greedy_idx else [],
+        "exploration_faults": int(sum(int((h.fault != 0).sum()) for h in learner.history)),
+        "wall_time_s": round(wall_time, 3),
+    }
+
+
+def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) -> None:
+    """``policy.pt``: learned weights of every experiment plus what replay needs."""
+    _atomic_save(
+        {
+            "format": "torchdoor.policy/1",
+            "weights": learner.weights.clone(),  # (E, D, M)
+            "task": to_dict(task),
+            "config": to_dict(config),
+            "sampler": learner.sampler.state_dict(),  # phase tables for (22)
+            "rollouts_to_learn": learner.rollouts_to_learn(),
+        },
+        path,
+    )
+
+
+class _InterruptedError(Exception):
+    pass
+
+
+def run(
+    task: TaskSpec,
+    config: Config,
+    experiments: int,
+    workers: int,
+    seed: int,
+    logdir: Path,
+    resume: bool = False,
+    progress: bool = True,
+    tensorboard: bool = True,
+) -> RunResult:
+    """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``."""
+    from torchdoor import monitor
+
+    logdir.mkdir(parents=True, exist_ok=True)
+    learner = Learner(
+        config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
+    )
+    ckpt_path = logdir / "checkpoint.pt"
+    elapsed_before = 0.0
+    if resume:
+        if not ckpt_path.is_file():
+            raise ConfigError("no checkpoint.pt to resume from", source=logdir)
+        ckpt = torch.load(ckpt_path, weights_only=False)
+        learner.load_state_dict(ckpt["learner"])
+        elapsed_before = float(ckpt.get("wall_time_s", 0.0))
+        log.info("resuming %s at roll-out %d", logdir, learner.rollout_index)
+    (logdir / "config.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "task": str(task.name),
+                "experiments": experiments,
+                "workers": workers,
+                "seed": seed,
+                "config": to_dict(config),
+            },
+            sort_keys=False,
+        )
+    )
+    (logdir / "task.yaml").write_text(yaml.safe_dump(to_dict(task), sort_keys=False))
+    writer = None
+    if tensorboard:
+        from torch.utils.tensorboard import SummaryWriter
+
+        writer = SummaryWriter(
+            str(logdir), purge_step=learner.rollout_index + 1 if resume else None
+        )
+    setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
+    total = config.learner.rollouts
+    t0 = time.monotonic()
+
+    def on_signal(signum: int, frame: Any) -> None:
+        raise _InterruptedError(signal.Signals(signum).name)
+
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    bar = None
+    interrupted: str | None = None
+    sim = BatchedSimulator(setup, experiments, n_workers=workers)
+    try:
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, initial=learner.rollout_index, desc=task.name, unit="roll-out")
+        while learner.rollout_index < total:
+            rec = learner.cycle(sim)
+            if writer is not None:
+                monitor.log_cycle(writer, rec)
+            for msg in monitor.fault_messages(rec):
+                log.warning(msg)
+            _atomic_save(
+                {
+                    "learner": learner.state_dict(),
+                    "wall_time_s": elapsed_before + time.monotonic() - t0,
+                },
+                ckpt_path,
+            )
+            if bar is not None:
+                g = rec.greedy
+                bar.set_postfix(
+                    greedy=f"{g['success'].float().mean():.2f}" if g is not None else "-",
+                    cost=f"{rec.terminal_cost.mean():.1f}",
+                )
+                bar.update(1)
+    except (KeyboardInterrupt, _InterruptedError) as exc:
+        interrupted = str(exc) or "SIGINT"
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        if bar is not None:
+            bar.close()
+        sim.close()
+    wall = elapsed_before + time.monotonic() - t0
+    if interrupted is not None:
+        _atomic_save({"learner": learner.state_dict(), "wall_time_s": wall}, ckpt_path)
+        if writer is not None:
+            writer.close()
+        raise KeyboardInterrupt(
+            f"interrupted ({interrupted}) after {learner.rollout_index} roll-outs; checkpoint "
+            f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
+        )
+    summary = summarize(learner, task, seed, wall, workers)
+    _atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
+    save_policy(learner, task, config, logdir / "policy.pt")
+    if learner.history:
+        monitor.save_figure(
+            monitor.cost_figure(learner.history, f"{task.name}: terminal cost"),
+            logdir / "fig2_terminal_cost.png",
+            writer,
+            "figures/terminal_cost",
+            learner.rollout_index,
+        )
+        monitor.save_figure(
+            monitor.force_figure(
+                learner.weights,
+                learner.basis,
+                config.rollout.episode_length,
+                f"{task.name}: learned forces",
+            ),
+            logdir / "fig4_force_profiles.png",
+            writer,
+            "figures/force_profiles",
+            learner.rollout_index,
+        )
+    if writer is not None:
+        flat = _flatten(to_dict(config))
+        flat.update({"task": task.name, "experiments": experiments, "seed": seed})
+        metrics = {"hparam/success_rate": summary["success_rate"]}
+        if summary["mean_rollouts_to_learn"] is not None:
+            metrics["hparam/mean_rollouts_to_learn"] = summary["mean_rollouts_to_learn"]
+        writer.add_hparams(flat, metrics, run_name="hparams")
+        writer.close()
+    return RunResult(summary=summary, learner=learner, logdir=logdir)
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        elif isinstance(v, list | tuple):
+            out[key] = str(v)
+        else:
+            out[key] = v
+    return out
+
+
+def format_table(summary: dict[str, Any]) -> str:
+    """The final table printed by the CLI."""
+    m, s = summary["mean_rollouts_to_learn"], summary["std_rollouts_to_learn"]
+    rtl = f"{m:.1f} ± {s:.1f}" if m is not None else "never"
+    rows = [
+        ("task", summary["task"]),
+        ("experiments x roll-outs", f"{summary['experiments']} x {summary['rollouts']}"),
+        ("success rate", f"{100 * summary['success_rate']:.0f} %"),
+        ("roll-outs to learn (mean ± std)", rtl),
+        ("wall time", f"{summary['wall_time_s']:.1f} s"),
+    ]
+    w = max(len(r[0]) for r in rows)
+    lines = [f"| {'metric'.ljust(w)} | value |", f"|{'-' * (w + 2)}|-------|"]
+    lines += [f"| {k.ljust(w)} | {v} |" for k, v in rows]
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m torchdoor.learn",
+        description="Learn to open a latched mechanism with PI² and a compliant controller.",
+    )
+    p.add_argument(
+        "--task", default="door", help="a file of configs/tasks (name) or a path to a task YAML"
+    )
+    p.add_argument(
+        "--experiments", type=int, default=8, help="independent experiments E (default 8)"
+    )
+    p.add_argument(
+        "--rollouts", type=int, default=None, help="roll-outs per experiment (default: learn.yaml)"
+    )
+    p.add_argument("--workers", type=int, default=2, help="simulation processes (0 = in-process)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--logdir", type=Path, default=None, help="output folder (default runs/TASK-TIME)"
+    )
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="learner settings YAML")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a setting, e.g. --set learner.sigma2=30 (repeatable)",
+    )
+    p.add_argument(
+        "--resume", type=Path, default=None, metavar="DIR", help="continue an interrupted run"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
+    try:
+        if args.resume is not None:
+            saved = load_yaml(args.resume / "config.yaml")
+            config = from_mapping(Config, saved["config"], source=args.resume / "config.yaml")
+            task = (
+                load_task(args.resume / "task.yaml")
+                if (args.resume / "task.yaml").is_file()
+                else load_task(saved["task"])
+            )
+            experiments, workers, seed = saved["experiments"], args.workers, saved["seed"]
+            logdir = args.resume
+        else:
+            overrides = list(args.overrides)
+            if args.rollouts is not None:
+                overrides.append(f"learner.rollouts={args.rollouts}")
+            config = load_config(args.config, overrides)
+            task_path(args.task)
+            task = load_task(args.task)
+            if args.experiments < 1:
+                raise ConfigError("must be >= 1", source="--experiments")
+            if args.workers < 0:
+                raise ConfigError("must be >= 0", source="--workers")
+            experiments, workers, seed = args.experiments, args.workers, args.seed
+            logdir = args.logdir or Path("runs") / f"{task.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        result = run(
+            task,
+            config,
+            experiments,
+            workers,
+            seed,
+            logdir,
+            resume=args.resume is not None,
+            progress=not args.no_progress,
+        )
+    except (ConfigError, GraspError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except WorkerError as exc:
+        print(f"error: the simulation failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:
+        print(f"\n{exc}", file=sys.stderr)
+        return 130
+    print(format_table(result.summary))
+    print(f"logs, summary.json and policy.pt in {result.logdir}")
+    print(f"watch it with: tensorboard --logdir {result.logdir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,121 @@
+"""TensorBoard logging and the paper's figures (Fig. 2: terminal cost; Fig. 4: force profiles)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import torch
+from torch import Tensor
+from torch.utils.tensorboard import SummaryWriter
+
+from torchdoor.learner import CycleRecord
+from torchdoor.sim.rollout import FAULT_NAMES
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
+    """Scalars of one learning cycle, step = roll-out count (1-based).
+
+    Groups: ``explore/*`` and ``greedy/*`` (means over experiments), ``experiment_NN/*``.
+    """
+    step = rec.index + 1
+    E = rec.terminal_cost.shape[0]
+    writer.add_scalar("explore/terminal_cost", rec.terminal_cost.mean().item(), step)
+    writer.add_scalar("explore/total_cost", rec.total_cost.mean().item(), step)
+    writer.add_scalar("explore/opening", rec.opening.mean().item(), step)
+    writer.add_scalar("explore/success_rate", rec.success.float().mean().item(), step)
+    writer.add_scalar("explore/time_to_open", rec.time_to_open.mean().item(), step)
+    writer.add_scalar("explore/controller_fraction", rec.controller_fraction.mean().item(), step)
+    writer.add_scalar("explore/faults", (rec.fault != 0).sum().item(), step)
+    writer.add_scalar("explore/sigma2", rec.sigma2, step)
+    for e in range(E):
+        tag = f"experiment_{e:02d}"
+        writer.add_scalar(f"{tag}/terminal_cost", rec.terminal_cost[e].item(), step)
+        writer.add_scalar(f"{tag}/opening", rec.opening[e].item(), step)
+        writer.add_scalar(f"{tag}/time_to_open", rec.time_to_open[e].item(), step)
+    if rec.greedy is not None:
+        g = rec.greedy
+        writer.add_scalar("greedy/success_rate", g["success"].float().mean().item(), step)
+        writer.add_scalar("greedy/terminal_cost", g["terminal_cost"].mean().item(), step)
+        writer.add_scalar("greedy/total_cost", g["total_cost"].mean().item(), step)
+        writer.add_scalar("greedy/opening", g["opening"].mean().item(), step)
+        writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
+        for e in range(E):
+            tag = f"experiment_{e:02d}"
+            writer.add_scalar(f"{tag}/greedy_success", float(g["success"][e]), step)
+            writer.add_scalar(f"{tag}/greedy_terminal_cost", g["terminal_cost"][e].item(), step)
+
+
+def fault_messages(rec: CycleRecord) -> list[str]:
+    """Human-readable lines for the faults of one cycle (exploration and greedy)."""
+    out = []
+    for kind, faults in (("exploration", rec.fault), ("greedy", None)):
+        if kind == "greedy":
+            if rec.greedy is None:
+                continue
+            faults = rec.greedy["fault"]
+        for e, code in enumerate(faults.tolist()):
+            if code:
+                out.append(
+                    f"roll-out {rec.index + 1}, experiment {e}: {kind} roll-out ended early "
+                    f"({FAULT_NAMES.get(code, code)}); costed as a failure"
+                )
+    return out
+
+
+def cost_figure(history: list[CycleRecord], title: str) -> plt.Figure:
+    """Fig. 2 of the paper: terminal cost over roll-outs, mean and std over experiments."""
+    costs = torch.stack([h.terminal_cost for h in history])  # (R, E)
+    x = torch.arange(1, costs.shape[0] + 1)
+    mean, std = costs.mean(1), costs.std(1, unbiased=False)
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.plot(x, mean, color="tab:red", label="exploration (mean)")
+    ax.fill_between(x, mean - std, mean + std, color="tab:red", alpha=0.25, label="± std")
+    greedy = [h.greedy["terminal_cost"] for h in history if h.greedy is not None]
+    if greedy:
+        gx = torch.tensor([h.index + 1 for h in history if h.greedy is not None])
+        g = torch.stack(greedy)
+        ax.plot(gx, g.mean(1), color="tab:blue", ls="--", label="greedy (mean)")
+    ax.set_xlabel("roll-out")
+    ax.set_ylabel("terminal cost")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def force_figure(weights: Tensor, basis: Any, episode_length: float, title: str) -> plt.Figure:
+    """Fig. 4 of the paper: learned force profiles over the phase's time, mean and std (E)."""
+    T = 200
+    t = torch.linspace(0, episode_length, T)
+    s = torch.exp(-basis.alpha_s * t / episode_length)
+    with torch.no_grad():
+        f = basis.evaluate(weights, s, grid=True)  # (E, D, T)
+    D = f.shape[1]
+    fig, axes = plt.subplots(D, 1, figsize=(5, 1.4 * D + 0.6), sharex=True)
+    axes = [axes] if D == 1 else list(axes)
+    for d, ax in enumerate(axes):
+        mean, std = f[:, d].mean(0), f[:, d].std(0, unbiased=False)
+        ax.plot(t, mean, color="tab:red")
+        ax.fill_between(t, mean - std, mean + std, color="tab:red", alpha=0.25)
+        unit = "N" if d < 3 else "N m"
+        ax.set_ylabel(f"{'F' if d < 3 else 'M'}{AXES[d][-1]} ({unit})")
+    axes[-1].set_xlabel("time at nominal phase (s)")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(
+    fig: plt.Figure, path: Path, writer: SummaryWriter | None, tag: str, step: int
+) -> None:
+    fig.savefig(path, dpi=120)
+    if writer is not None:
+        writer.add_figure(tag, fig, step)
+    plt.close(fig)
