@@ -36,6 +36,10 @@ class PolicyConfig:
         width_factor: kernel width relative to the spacing of the centres.
         scale_by_phase: multiply the profile by s as (15) literally does (the fit (21) does not).
         gamma: weight of angular distance in nu (22), m/rad.
+        time_speed: distance credited per second whatever the motion (m/s), so that nu always
+            grows: where a roll-out stood still, its distance table would be flat and a
+            millimetre of jitter would jump the phase across the whole flat stretch; with it,
+            stretches without motion align by time and motion (~v_d) still dominates.
         max_phase_lag: the auxiliary phase advances at least at ``1 / max_phase_lag`` of the
             canonical rate (18) from wherever it is; 0 disables. Without it a robot that does not
             move never advances its phase and repeats one force for the whole roll-out.
@@ -51,6 +55,7 @@ class PolicyConfig:
     width_factor: float = 1.0
     scale_by_phase: bool = False
     gamma: float = 0.1
+    time_speed: float = 0.01
     max_phase_lag: float = 2.0
     phase_alignment: bool = True
     blend: Literal["switch", "add"] = "add"
@@ -170,7 +175,7 @@ class Agent:
         backward and, with ``max_phase_lag``, never advances slower than the canonical rate
         divided by ``max_phase_lag``.
         """
-        self.nu = self.nu + (speed + self.cfg.gamma * ang_speed) * dt
+        self.nu = self.nu + (speed + self.cfg.gamma * ang_speed + self.cfg.time_speed) * dt
         K = self.nu.shape[0]
         s_time = torch.full((K,), self.time_phase(t))
         if self.cfg.phase_alignment and self.any_valid:

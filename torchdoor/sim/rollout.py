@@ -18,8 +18,8 @@ from torch import Tensor
 
 from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
 from torchdoor.config import require
-from torchdoor.controller import ControllerConfig, OuterLoop, joint_torque, posture_torque
-from torchdoor.kinematics import ArmKinematics
+from torchdoor.controller import ControllerConfig, OuterLoop, joint_torque
+from torchdoor.kinematics import ArmKinematics, nullspace_projector
 from torchdoor.sim.world import World
 
 FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
@@ -159,7 +159,8 @@ def run_rollouts(
         controller.max_torque,
     )
     damping = list(rollout.joint_damping)
-    q_pref = torch.as_tensor(np.stack([w.q_grasp for w in worlds]), dtype=torch.float32)
+    q_pref_np = np.stack([w.q_grasp for w in worlds])
+    k_null, d_null = controller.null_stiffness, controller.null_damping
     lower = worlds[0].robot.lower + rollout.joint_limit_margin
     upper = worlds[0].robot.upper - rollout.joint_limit_margin
     vel_lim = worlds[0].robot.velocity_limits * rollout.velocity_factor
@@ -200,14 +201,8 @@ def run_rollouts(
         obs = outer.observe(pos, quat_wxyz, applied)
         wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
         applied = wrench
-        tau_n = posture_torque(
-            q_t,
-            torch.as_tensor(qd, dtype=torch.float32),
-            q_pref,
-            controller.null_stiffness,
-            controller.null_damping,
-        )
-        tau_c = joint_torque(J, wrench, tau_n, controller.pinv_damping).tolist()
+        tau_c = joint_torque(J, wrench).tolist()
+        n_t = nullspace_projector(J, damping=controller.pinv_damping).transpose(-1, -2).numpy()
 
         acc_wrench += wrench
         acc["speed"] += obs["speed"]
@@ -220,7 +215,7 @@ def run_rollouts(
             if not active[i]:
                 continue
             for _ in range(rollout.inner_per_outer):
-                w.inner_step(tau_c[i], damping)
+                w.inner_step(tau_c[i], damping, (n_t[i], q_pref_np[i], k_null, d_null))
         # state after this outer step, for success and fault checks
         for i, w in enumerate(worlds):
             if not active[i]:

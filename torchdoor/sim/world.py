@@ -225,12 +225,22 @@ class World:
         self.time = 0.0
 
     # ------------------------------------------------------------------ stepping
-    def inner_step(self, tau_c: np.ndarray, damping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def inner_step(
+        self,
+        tau_c: np.ndarray,
+        damping: np.ndarray,
+        posture: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One inner-loop step (1)-(2): read q, qdot; apply -D qdot + tau_c + g(q); step.
 
         Args:
             tau_c: superposed joint torque (7,) N m from the outer loop (sequence of floats).
             damping: joint damping D (7,) N m s/rad (sequence of floats).
+            posture: optional null-space pose keeping of (12) evaluated at this inner step,
+                ``(N^T (7, 7), q_pref (7,), stiffness, damping)``: adds
+                ``N^T (stiffness (q_pref - q) - damping qdot)`` with the projector held from
+                the outer loop. Posture feedback held for a whole outer period (50 ms) makes the
+                light wrist joints unstable; at the inner rate it is not.
 
         Returns:
             ``(q, qdot)`` read at the start of the step (7,), (7,).
@@ -241,9 +251,13 @@ class World:
         q = [s[0] for s in states]
         qd = [s[1] for s in states]
         g = pb.calculateInverseDynamics(r.body, q, r._zeros, r._zeros, physicsClientId=c)
+        if posture is not None:
+            nt, q_pref, k, d = posture
+            tau_n = nt @ (k * (q_pref - np.asarray(q)) - d * np.asarray(qd))
+            tau_c = [a + b for a, b in zip(tau_c, tau_n.tolist(), strict=True)]
         tau = [
-            min(max(-d * v + t + gg, -lm), lm)
-            for d, v, t, gg, lm in zip(damping, qd, tau_c, g, r.torque_limit_list, strict=True)
+            min(max(-dj * v + t + gg, -lm), lm)
+            for dj, v, t, gg, lm in zip(damping, qd, tau_c, g, r.torque_limit_list, strict=True)
         ]
         pb.setJointMotorControlArray(
             r.body, r.joints, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c
