@@ -329,6 +329,10 @@ def main(argv: list[str] | None = None) -> int:
                 else load_task(saved["task"])
             )
             experiments, workers, seed = saved["experiments"], args.workers, saved["seed"]
+            if args.rollouts is not None:  # continue a finished run for more roll-outs
+                data = to_dict(config)
+                data["learner"]["rollouts"] = args.rollouts
+                config = from_mapping(Config, data, source="--rollouts")
             logdir = args.resume
         else:
             overrides = list(args.overrides)

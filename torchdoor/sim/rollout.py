@@ -10,6 +10,7 @@ each world. Signals are recorded at the learning rate ``learn_dt`` and returned 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,6 +131,7 @@ def run_rollouts(
     rollout: RolloutConfig,
     controller: ControllerConfig,
     policy: PolicyConfig,
+    on_outer_step: Callable[[int, float], None] | None = None,
 ) -> RolloutResult:
     """Run one roll-out in each of the K worlds (lock-stepped) and record it.
 
@@ -138,6 +140,7 @@ def run_rollouts(
         kin: batched kinematics of the arm (float32).
         plan: the learner's plan for these K worlds.
         rollout, controller, policy: configuration.
+        on_outer_step: called as ``f(step, t)`` after every outer step (e.g. to grab frames).
 
     Returns:
         The recorded :class:`RolloutResult`.
@@ -260,6 +263,8 @@ def run_rollouts(
                 t_open[i] = t + rollout.outer_dt
                 active[i] = False
                 length[i] = k + 1
+        if on_outer_step is not None:
+            on_outer_step(step, t + rollout.outer_dt)
         if last_of_interval:
             acc_wrench.zero_()
             for v in acc.values():

@@ -1,0 +1,122 @@
+"""End-to-end: the learner opens the door; the CLI writes what it promises; resume is exact."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from torchdoor.learn import load_config, main, run
+from torchdoor.sim.task import load_task
+
+
+def _quick_config(rollouts: int):
+    return load_config(overrides=[f"learner.rollouts={rollouts}"])
+
+
+@pytest.mark.slow
+def test_learns_the_door(tmp_path: Path) -> None:
+    """A small budget (4 experiments x 8 roll-outs) learns the latched door."""
+    res = run(
+        load_task("door"), _quick_config(8), 4, 2, 0, tmp_path, progress=False, tensorboard=False
+    )
+    s = res.summary
+    print("door, 4 x 8:", s["rollouts_to_learn"], s["success_rate"])
+    assert s["success_rate"] >= 0.75
+    assert s["mean_rollouts_to_learn"] <= 6
+    # learned = the greedy policy (no controller, no noise) opens it at the end
+    assert sum(s["final_greedy_success"]) >= 3
+
+
+def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    code = main(
+        [
+            "--experiments",
+            "2",
+            "--rollouts",
+            "2",
+            "--workers",
+            "0",
+            "--seed",
+            "3",
+            "--logdir",
+            str(out),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    s = json.loads((out / "summary.json").read_text())
+    for key in (
+        "task",
+        "experiments",
+        "rollouts",
+        "seed",
+        "success_rate",
+        "rollouts_to_learn",
+        "mean_rollouts_to_learn",
+        "wall_time_s",
+    ):
+        assert key in s
+    assert s["task"] == "door" and s["experiments"] == 2 and s["rollouts"] == 2 and s["seed"] == 3
+    assert len(s["rollouts_to_learn"]) == 2
+    policy = torch.load(out / "policy.pt", weights_only=False)
+    assert policy["weights"].shape == (2, 3, 10)
+    assert policy["task"]["name"] == "door"
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(out))
+    acc.Reload()
+    tags = acc.Tags()["scalars"]
+    for tag in (
+        "explore/terminal_cost",
+        "explore/sigma2",
+        "greedy/success_rate",
+        "experiment_00/terminal_cost",
+    ):
+        assert tag in tags
+    assert len(acc.Scalars("explore/terminal_cost")) == 2
+    assert (out / "fig2_terminal_cost.png").stat().st_size > 0
+    assert (out / "fig4_force_profiles.png").stat().st_size > 0
+
+
+def test_cli_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--task", "no_such_task", "--logdir", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown task 'no_such_task'" in err and "door" in err
+    assert main(["--set", "learner.sigmaa=3", "--logdir", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "learner.sigmaa" in err and "did you mean 'sigma2'" in err
+    assert main(["--set", "controller.v_d=-1", "--logdir", str(tmp_path / "c")]) == 2
+    assert "controller.v_d" in capsys.readouterr().err
+
+
+def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
+    """2 roll-outs, then resumed to 3, equals 3 roll-outs straight (same seed)."""
+    common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress"]
+    assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "straight")]) == 0
+    assert main([*common, "--rollouts", "2", "--logdir", str(tmp_path / "resumed")]) == 0
+    assert (
+        main(
+            [
+                "--resume",
+                str(tmp_path / "resumed"),
+                "--rollouts",
+                "3",
+                "--workers",
+                "0",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
+    b = json.loads((tmp_path / "resumed" / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=False)["weights"]
+    wb = torch.load(tmp_path / "resumed" / "policy.pt", weights_only=False)["weights"]
+    assert torch.equal(wa, wb)

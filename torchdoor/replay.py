@@ -1,0 +1,158 @@
+"""``python -m torchdoor.replay DIR``: play a saved policy (greedy: learned forces only).
+
+With ``--gui`` it opens the PyBullet GUI (needs a display); otherwise it renders the roll-out
+off-screen with PyBullet's software renderer and writes an animated GIF.
+
+Example::
+
+    python -m torchdoor.replay runs/door --experiment 0 --gif door.gif
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import pybullet as pb
+import torch
+
+from torchdoor.agent import RolloutPlan
+from torchdoor.config import ConfigError, from_mapping
+from torchdoor.kinematics import ArmKinematics
+from torchdoor.learner import Config
+from torchdoor.pi2 import ImportanceSampler
+from torchdoor.sim.rollout import RolloutResult, run_rollouts
+from torchdoor.sim.task import TaskSpec
+from torchdoor.sim.world import World
+
+
+def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
+    """Read ``policy.pt`` (a file or the run folder holding it)."""
+    path = path / "policy.pt" if path.is_dir() else path
+    if not path.is_file():
+        raise ConfigError("no policy.pt here (run python -m torchdoor.learn first)", source=path)
+    data = torch.load(path, weights_only=False)
+    task = from_mapping(TaskSpec, data["task"], source=f"{path}:task")
+    config = from_mapping(Config, data["config"], source=f"{path}:config")
+    return data, task, config
+
+
+def greedy_plan(data: dict, config: Config, experiment: int) -> RolloutPlan:
+    """The greedy plan of one experiment: its weights and its sampler's phase tables."""
+    w = data["weights"]
+    E, D, M = w.shape
+    if not 0 <= experiment < E:
+        raise ConfigError(f"must be in 0..{E - 1}", source="--experiment")
+    s = data["sampler"]
+    T = config.rollout.n_learn
+    sampler = ImportanceSampler(
+        E, config.learner.sampler_size, D, M, T, extras={"distance": (T,), "phase": (T,)}
+    )
+    sampler.load_state_dict(s)
+    e = slice(experiment, experiment + 1)
+    valid = sampler.valid[e]
+    return RolloutPlan(
+        weights=w[e].clone(),
+        time_noise=torch.zeros(1, D, T),
+        weight_noise=torch.zeros(1, D, M),
+        nu_table=sampler.extras["distance"][e].clone(),
+        s_table=sampler.extras["phase"][e].clone(),
+        terminal_cost=torch.where(
+            valid, sampler.terminal_cost[e], torch.ones_like(valid, dtype=torch.float32)
+        ),
+        valid=valid.clone(),
+        greedy=True,
+    )
+
+
+def replay(
+    run_dir: Path,
+    experiment: int = 0,
+    gui: bool = False,
+    gif: Path | None = None,
+    fps: int = 10,
+    size: tuple[int, int] = (320, 240),
+) -> tuple[RolloutResult, int]:
+    """Play experiment ``experiment`` of a saved run; returns the result and frames written."""
+    data, task, config = load_policy(run_dir)
+    world = World(task, config.physics, gui=gui)
+    kin = ArmKinematics()
+    plan = greedy_plan(data, config, experiment)
+    frames = []
+    every = max(1, round(1.0 / (fps * config.rollout.outer_dt)))
+    target = list(task.position)
+    target[1] *= 0.5
+    view = pb.computeViewMatrixFromYawPitchRoll(target, 1.9, -60.0, -25.0, 0.0, 2)
+    proj = pb.computeProjectionMatrixFOV(50.0, size[0] / size[1], 0.05, 10.0)
+
+    def grab(step: int, t: float) -> None:
+        if gui:
+            time.sleep(config.rollout.outer_dt)
+        if gif is not None and step % every == 0:
+            img = pb.getCameraImage(
+                size[0],
+                size[1],
+                view,
+                proj,
+                renderer=pb.ER_TINY_RENDERER,
+                physicsClientId=world.client,
+            )
+            frames.append(bytes(bytearray(img[2])))
+
+    try:
+        result = run_rollouts(
+            [world], kin, plan, config.rollout, config.controller, config.policy, on_outer_step=grab
+        )
+    finally:
+        world.close()
+    if gif is not None and frames:
+        from PIL import Image
+
+        images = [
+            Image.frombytes("RGBA", size, f).convert("P", palette=Image.ADAPTIVE) for f in frames
+        ]
+        images[0].save(
+            gif, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+        )
+    return result, len(frames)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m torchdoor.replay", description=__doc__.split("\n")[0]
+    )
+    p.add_argument(
+        "run", type=Path, help="a run folder of python -m torchdoor.learn (or policy.pt)"
+    )
+    p.add_argument("--experiment", type=int, default=0)
+    p.add_argument("--gui", action="store_true", help="open the PyBullet GUI (needs a display)")
+    p.add_argument(
+        "--gif", type=Path, default=None, help="write an animated GIF (default: RUN/replay.gif)"
+    )
+    p.add_argument("--fps", type=int, default=10)
+    args = p.parse_args(argv)
+    gif = args.gif
+    if gif is None and not args.gui:
+        gif = (
+            args.run if args.run.is_dir() else args.run.parent
+        ) / f"replay_e{args.experiment}.gif"
+    try:
+        result, n = replay(args.run, args.experiment, args.gui, gif, args.fps)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    opened = bool(result.success[0])
+    t = float(result.time_to_open[0])
+    measure = float(result.final_opening[0])
+    print(
+        f"experiment {args.experiment}: {'opened' if opened else 'did not open'}"
+        f" (opening {measure:.3f}, {t:.2f} s)" + (f"; {n} frames -> {gif}" if gif else "")
+    )
+    return 0 if math.isfinite(measure) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
