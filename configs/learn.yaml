@@ -48,4 +48,4 @@ rollout:
 costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
-  control_weight: 0.005 # R of (13), per N^2 s
+  control_weight: 0.001 # R of (13) on the policy share of the wrench, per N^2 s

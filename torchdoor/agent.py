@@ -60,6 +60,7 @@ class PolicyConfig:
     phase_alignment: bool = True
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
+    hold_min_travel: float = 0.01
 
     def __post_init__(self) -> None:
         require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
@@ -155,6 +156,8 @@ class Agent:
         self.s_prev: Tensor | None = None
         self.held = torch.zeros(K, 6)
         self.last_ctrl = torch.zeros(K, 6)
+        self.travel = torch.zeros(K)
+        self.prev_travel = torch.zeros(K)
         self.prev_moving = torch.zeros(K, dtype=torch.bool)
         self.any_valid = bool(plan.valid.any())
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
@@ -196,6 +199,9 @@ class Agent:
     def act(self, t: float, obs: dict[str, Tensor], dt: float) -> tuple[Tensor, Tensor, Tensor]:
         """Wrench (K, 6) for this outer step, the phase used (K,), and the controller flag (K,).
 
+        The policy's own share of the wrench (learned profile plus noise, without what the
+        controller adds or holds) is left in ``self.policy_wrench`` (K, 6).
+
         Args:
             t: time since the start of the roll-out (s).
             obs: the :meth:`torchdoor.controller.OuterLoop.observe` output.
@@ -209,12 +215,22 @@ class Agent:
         K = learned.shape[0]
         wrench = torch.zeros(K, 6)
         wrench[:, : self.D] = learned
+        self.policy_wrench = torch.cat(
+            [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
+            dim=-1,
+        )
         use_ctrl = torch.zeros(K, dtype=torch.bool)
         if not self.plan.greedy:
             use_ctrl = obs["moving"]
             moving = use_ctrl.unsqueeze(-1)
             ctrl = obs["wrench"]
-            stopped = (self.prev_moving & ~use_ctrl).unsqueeze(-1)
+            # a motion only leaves its push behind if it really went somewhere
+            self.travel = torch.where(
+                use_ctrl, self.travel + obs["speed"] * dt, torch.zeros_like(self.travel)
+            )
+            went = self.prev_travel >= self.cfg.hold_min_travel
+            self.prev_travel = self.travel
+            stopped = (self.prev_moving & ~use_ctrl & went).unsqueeze(-1)
             if self.cfg.hold == "last":
                 self.held = torch.where(stopped, self.last_ctrl, self.held)
             elif self.cfg.hold == "accumulate":

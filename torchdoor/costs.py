@@ -12,7 +12,9 @@ Terminal cost:
 
 and a faulty roll-out's intermediate costs are those of a tool that never moved.
 
-where u is the applied wrench (the control cost of (13), R = ``control_weight`` I), and
+where u is the policy's share of the applied wrench (learned profile plus exploration noise,
+without what the controller adds: the control cost of (13) on the policy, as in PI², where it
+penalises the parameters and not the environment's feedback), R = ``control_weight`` I, and
 ``C_fail = T + (w_v v_d + R u_max^2 / 2) T``. The paper's ``10 (phi_d - phi)`` puts some
 failures below some successes (``DESIGN.md``: a door that never opens cost <= 5.2, a slow
 success ~5.8);
@@ -45,7 +47,7 @@ class CostConfig:
 
     speed_weight: float = 10.0
     fail_weight: float = 10.0
-    control_weight: float = 0.005
+    control_weight: float = 0.001
 
     def __post_init__(self) -> None:
         require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
@@ -75,7 +77,7 @@ def rollout_costs(
 
     Args:
         speed: tool speed per learning sample (E, T), m/s, padded after the end.
-        wrench: applied wrench per learning sample (E, T, 6), N and N m.
+        wrench: the policy's wrench per learning sample (E, T, 6), N and N m.
         success: (E,) bool. time_to_open: (E,) s. final_opening: (E,) rad or m.
         fault: (E,) long, 0 = none.
         target: phi_d (rad or m). v_d: desired speed (m/s). learn_dt, episode_length: s.

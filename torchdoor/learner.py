@@ -185,7 +185,7 @@ class Learner:
         cc = self.cfg.controller
         return rollout_costs(
             r.speed,
-            r.wrench,
+            r.policy_wrench,
             r.success,
             r.time_to_open,
             r.final_opening,

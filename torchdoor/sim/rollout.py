@@ -96,6 +96,7 @@ class RolloutResult:
     """
 
     wrench: Tensor  # (K, T, 6) mean applied [F; M] over each learning interval
+    policy_wrench: Tensor  # (K, T, 6) its share from the policy (learned + noise)
     speed: Tensor  # (K, T) tool speed, m/s
     ang_speed: Tensor  # (K, T) tool angular speed, rad/s
     distance: Tensor  # (K, T) travelled distance nu, m
@@ -170,6 +171,7 @@ def run_rollouts(
 
     rec = {
         "wrench": torch.zeros(K, T, 6),
+        "policy_wrench": torch.zeros(K, T, 6),
         "speed": torch.zeros(K, T),
         "ang_speed": torch.zeros(K, T),
         "distance": torch.zeros(K, T),
@@ -189,6 +191,7 @@ def run_rollouts(
     grasp_err = torch.zeros(K)
     active = [True] * K
     acc_wrench = torch.zeros(K, 6)
+    acc_policy = torch.zeros(K, 6)
     acc = {k: torch.zeros(K) for k in ("speed", "ang_speed", "controller", "phase")}
     n_outer = T * rollout.outer_per_learn
     q = np.zeros((K, 7))
@@ -208,6 +211,7 @@ def run_rollouts(
         n_t = nullspace_projector(J, damping=controller.pinv_damping).transpose(-1, -2).numpy()
 
         acc_wrench += wrench
+        acc_policy += agent.policy_wrench
         acc["speed"] += obs["speed"]
         acc["ang_speed"] += obs["ang_speed"]
         acc["controller"] += use_ctrl.float()
@@ -243,6 +247,7 @@ def run_rollouts(
             if last_of_interval or code != FAULT_NONE or opening >= task.target:
                 n = (step % rollout.outer_per_learn) + 1
                 rec["wrench"][i, k] = acc_wrench[i] / n
+                rec["policy_wrench"][i, k] = acc_policy[i] / n
                 rec["speed"][i, k] = acc["speed"][i] / n
                 rec["ang_speed"][i, k] = acc["ang_speed"][i] / n
                 rec["controller"][i, k] = acc["controller"][i] / n
@@ -267,6 +272,7 @@ def run_rollouts(
             on_outer_step(step, t + rollout.outer_dt)
         if last_of_interval:
             acc_wrench.zero_()
+            acc_policy.zero_()
             for v in acc.values():
                 v.zero_()
         if not any(active):
