@@ -61,6 +61,7 @@ class PolicyConfig:
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
+    explore_with_controller: bool = True
 
     def __post_init__(self) -> None:
         require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
@@ -220,7 +221,7 @@ class Agent:
             dim=-1,
         )
         use_ctrl = torch.zeros(K, dtype=torch.bool)
-        if not self.plan.greedy:
+        if not self.plan.greedy and self.cfg.explore_with_controller:
             use_ctrl = obs["moving"]
             moving = use_ctrl.unsqueeze(-1)
             ctrl = obs["wrench"]

@@ -1,0 +1,30 @@
+"""The README's reuse snippet runs as written, and its set-up commands match .ci/run."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _snippet(name: str) -> str:
+    text = (ROOT / "README.md").read_text()
+    m = re.search(rf"<!-- snippet: {name} -->\s*```python\n(.*?)```", text, re.S)
+    assert m, f"README has no snippet '{name}'"
+    return m.group(1)
+
+
+def test_reuse_snippet_runs() -> None:
+    exec(compile(_snippet("reuse"), "README.md:reuse", "exec"), {})
+
+
+def test_ci_installs_and_tests_like_the_readme() -> None:
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    install = 'pip install torch==2.13.0 -e ".[dev]"'
+    assert install in readme and install in ci
+    assert "python -m pytest" in readme and "python -m pytest" in ci
+    docker = (ROOT / "Dockerfile").read_text()
+    assert install.replace("pip install", "pip install --no-cache-dir") in docker
+    assert '"python", "-m", "torchdoor.learn"' in docker
