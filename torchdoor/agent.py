@@ -43,6 +43,9 @@ class PolicyConfig:
         max_phase_lag: the auxiliary phase advances at least at ``1 / max_phase_lag`` of the
             canonical rate (18) from wherever it is; 0 disables. Without it a robot that does not
             move never advances its phase and repeats one force for the whole roll-out.
+        max_phase_lead: the auxiliary phase advances at most ``max_phase_lead`` times the
+            canonical rate; 0 disables. Aligned to stored roll-outs that wandered, (22) can
+            otherwise throw a roll-out to the end of its profile within a few hundred ms.
         phase_alignment: use the distance-based auxiliary phase (22); ``False`` uses time.
         blend: how the controller's wrench combines with the learned one while moving:
             ``switch`` replaces it (Algorithm 1 as printed), ``add`` superposes it on the learned
@@ -57,6 +60,7 @@ class PolicyConfig:
     gamma: float = 0.1
     time_speed: float = 0.01
     max_phase_lag: float = 2.0
+    max_phase_lead: float = 2.0
     phase_alignment: bool = True
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
@@ -68,6 +72,11 @@ class PolicyConfig:
         require(self.alpha_s > 0, "alpha_s", "must be > 0")
         require(self.width_factor > 0, "width_factor", "must be > 0")
         require(self.gamma >= 0, "gamma", "must be >= 0")
+        require(
+            self.max_phase_lead == 0 or self.max_phase_lead >= 1,
+            "max_phase_lead",
+            "must be 0 (off) or >= 1",
+        )
         require(
             self.max_phase_lag == 0 or self.max_phase_lag >= 1,
             "max_phase_lag",
@@ -191,9 +200,11 @@ class Agent:
             s_a = s_time
         if self.s_prev is not None:
             s_a = torch.minimum(s_a, self.s_prev)
+            rate = self.cfg.alpha_s * dt / self.T  # canonical decrement of log s per step
             if self.cfg.max_phase_lag > 0:
-                rate = self.cfg.alpha_s * dt / (self.T * self.cfg.max_phase_lag)
-                s_a = torch.minimum(s_a, self.s_prev * math.exp(-rate))
+                s_a = torch.minimum(s_a, self.s_prev * math.exp(-rate / self.cfg.max_phase_lag))
+            if self.cfg.max_phase_lead > 0:
+                s_a = torch.maximum(s_a, self.s_prev * math.exp(-rate * self.cfg.max_phase_lead))
         self.s_prev = s_a
         return s_a
 
