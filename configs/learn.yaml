@@ -36,10 +36,13 @@ policy:
   width_factor: 1.0
   scale_by_phase: false # eq. (15) multiplies by s, the fit (21) does not
   gamma: 0.1            # weight of angular distance in nu (22), m/rad
-  max_phase_lag: 2.0
+  max_phase_lag: 2.0    # the phase advances at least at 1/2 and at most at 2x the canonical rate
+  max_phase_lead: 2.0
+  time_speed: 0.01      # distance credited per second (m/s) so nu always grows
   phase_alignment: true # distance-based auxiliary phase (22)
   blend: add            # "switch" = Algorithm 1 as printed
   hold: accumulate      # "none" = Algorithm 1 as printed
+  hold_min_travel: 0.01 # m of driven travel before a motion leaves its push behind
 rollout:
   episode_length: 6.0   # s
   dt: 0.002             # paper: inner loop 0.002 s
