@@ -72,6 +72,8 @@ class PolicyConfig:
         require(self.alpha_s > 0, "alpha_s", "must be > 0")
         require(self.width_factor > 0, "width_factor", "must be > 0")
         require(self.gamma >= 0, "gamma", "must be >= 0")
+        require(self.time_speed >= 0, "time_speed", "must be >= 0 m/s")
+        require(self.hold_min_travel >= 0, "hold_min_travel", "must be >= 0 m")
         require(
             self.max_phase_lead == 0 or self.max_phase_lead >= 1,
             "max_phase_lead",

@@ -46,6 +46,9 @@ def _convert(value: Any, tp: Any, key: str, source: str | None) -> Any:
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
+        non_none = [a for a in args if a is not type(None)]
+        if len(non_none) == 1:  # Optional[X]: X's own error names the nested key and the reason
+            return _convert(value, non_none[0], key, source)
         errors = []
         for arg in args:
             if arg is type(None):
@@ -145,8 +148,9 @@ def from_mapping(
         and f.default_factory is dataclasses.MISSING
     ]
     if missing:
+        dotted = [f"{prefix}.{n}" if prefix else n for n in missing]
         raise ConfigError(
-            f"missing required key(s): {', '.join(missing)}", source=src, key=prefix or ""
+            f"missing required key(s): {', '.join(dotted)}", source=src, key=prefix or ""
         )
     try:
         return cls(**kwargs)
@@ -159,6 +163,14 @@ def from_mapping(
         raise ConfigError(str(exc), source=src, key=prefix) from None
 
 
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line for a YAML error: the problem and where (PyYAML's own text spans several lines)."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    problem = getattr(exc, "problem", None) or (str(exc).strip().splitlines() or ["?"])[0]
+    return f"{problem}{where}"
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping from ``path`` with clear errors for missing or malformed files."""
     p = Path(path)
@@ -167,7 +179,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(p.read_text())
     except yaml.YAMLError as exc:
-        raise ConfigError(f"not valid YAML: {exc}", source=p) from None
+        raise ConfigError(f"not valid YAML: {_yaml_problem(exc)}", source=p) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -194,7 +206,9 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], *, source: str =
         try:
             value = yaml.safe_load(raw)
         except yaml.YAMLError as exc:
-            raise ConfigError(f"value is not valid YAML: {exc}", source=source, key=key) from None
+            raise ConfigError(
+                f"value is not valid YAML: {_yaml_problem(exc)}", source=source, key=key
+            ) from None
         node = data
         for part in parts[:-1]:
             child = node.setdefault(part, {})

@@ -73,8 +73,12 @@ class ControllerConfig:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
             require(getattr(self, name) > 0, name, "must be > 0")
         require(0 <= self.v_off <= self.v_on, "v_off", "must satisfy 0 <= v_off <= v_on")
-        require(self.n_on >= 1 and self.n_off >= 1, "n_on", "n_on and n_off must be >= 1")
-        require(self.null_stiffness >= 0 and self.null_damping >= 0, "null_stiffness", ">= 0")
+        require(self.n_on >= 1, "n_on", "must be >= 1")
+        require(self.n_off >= 1, "n_off", "must be >= 1")
+        require(self.null_stiffness >= 0, "null_stiffness", "must be >= 0")
+        require(self.null_damping >= 0, "null_damping", "must be >= 0")
+        require(self.pinv_damping >= 0, "pinv_damping", "must be >= 0")
+        require(self.gamma_on >= 0, "gamma_on", "must be >= 0")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:

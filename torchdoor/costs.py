@@ -52,6 +52,7 @@ class CostConfig:
     def __post_init__(self) -> None:
         require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
         require(self.fail_weight > 0, "fail_weight", "must be > 0")
+        require(self.control_weight >= 0, "control_weight", "must be >= 0")
 
     def failure_offset(self, episode_length: float, v_d: float, max_wrench: float) -> float:
         """C_fail: the largest cost any successful roll-out can reach."""

@@ -31,7 +31,7 @@ from torchdoor.learner import Config, Learner
 from torchdoor.paths import CONFIGS_DIR
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
-from torchdoor.sim.world import GraspError
+from torchdoor.sim.world import GraspError, World
 
 log = logging.getLogger("torchdoor")
 DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
@@ -166,6 +166,7 @@ def run(
             str(logdir), purge_step=learner.rollout_index + 1 if resume else None
         )
     setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
+    World(task, config.physics).close()  # an unreachable handle fails here, in one clear line
     total = config.learner.rollouts
     t0 = time.monotonic()
 

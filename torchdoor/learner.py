@@ -67,6 +67,7 @@ class LearnerConfig:
         require(self.sigma2 >= 0, "sigma2", "must be >= 0")
         require(0 < self.decay <= 1, "decay", "must be in (0, 1]")
         require(self.h > 0, "h", "must be > 0")
+        require(self.ridge >= 0, "ridge", "must be >= 0")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
 
@@ -81,6 +82,13 @@ class Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     costs: CostConfig = field(default_factory=CostConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+
+    def __post_init__(self) -> None:
+        require(
+            abs(self.physics.dt - self.rollout.dt) < 1e-12,
+            "physics.dt",
+            f"must equal rollout.dt ({self.rollout.dt} s): the loop counts inner steps of it",
+        )
 
 
 class Simulator(Protocol):

@@ -149,7 +149,8 @@ class _Worker:
         self.pending = True
 
     def wait_ready(self) -> None:
-        kind, payload = self.receive(self.timeout)
+        # start-up (imports, URDF, IK) takes seconds whatever the roll-out timeout is
+        kind, payload = self.receive(max(self.timeout, 120.0))
         if kind == "error":
             raise WorkerError(f"simulation worker {self.worker_id} failed to start:\n{payload}")
         self.pending = False
@@ -162,7 +163,13 @@ class _Worker:
         deadline = time.monotonic() + timeout
         while True:
             if self.conn.poll(0.2):
-                return self.conn.recv()
+                try:
+                    return self.conn.recv()
+                except EOFError:
+                    raise EOFError(
+                        f"worker {self.worker_id} closed its connection "
+                        f"(exit code {self.proc.exitcode})"
+                    ) from None
             if not self.proc.is_alive():
                 # drain a last message sent just before exiting
                 if self.conn.poll(0):

@@ -70,6 +70,16 @@ class RolloutConfig:
             "learn_dt",
             "must be a multiple of outer_dt",
         )
+        require(self.episode_length >= self.learn_dt, "episode_length", "must be >= learn_dt")
+        ratio = self.episode_length / self.learn_dt
+        require(
+            abs(ratio - round(ratio)) < 1e-6,
+            "episode_length",
+            f"must be a multiple of learn_dt ({self.learn_dt} s)",
+        )
+        require(self.velocity_factor > 0, "velocity_factor", "must be > 0")
+        require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
+        require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")
         require(all(d >= 0 for d in self.joint_damping), "joint_damping", "must be >= 0")
 

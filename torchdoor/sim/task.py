@@ -86,6 +86,7 @@ class BodySpec:
     def __post_init__(self) -> None:
         require(all(s > 0 for s in self.size), "size", "every edge must be > 0 m")
         require(self.mass > 0, "mass", "must be > 0 kg")
+        require(all(0 <= c <= 1 for c in self.color), "color", "RGBA values must be in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -156,6 +157,11 @@ class TaskSpec:
     learn_torques: bool = False
 
     def __post_init__(self) -> None:
+        require(
+            bool(self.name.strip()) and not any(c in self.name for c in '/\\<>"&'),
+            "name",
+            "must be non-empty, without / \\ < > \" & (it names the mechanism's URDF file)",
+        )
         require(self.target > 0, "target", "must be > 0 (rad or m of opening)")
         require(
             self.target <= self.opening.upper,

@@ -41,6 +41,13 @@ class PhysicsSettings:
     gravity: float = 9.81
     grasp_max_force: float = 2000.0
 
+    def __post_init__(self) -> None:
+        from torchdoor.config import require
+
+        require(self.dt > 0, "dt", "must be > 0 s")
+        require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")
+        require(self.grasp_max_force > 0, "grasp_max_force", "must be > 0 N")
+
 
 def _tool_orientation(task: TaskSpec) -> list[float]:
     """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
@@ -95,7 +102,15 @@ class World:
     ) -> None:
         self.task = task
         self.physics = physics or PhysicsSettings()
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self._gui = gui
+        self._urdf_path = write_mechanism_urdf(task, urdf_dir)
+        self._connect()
+        self.q_grasp = self.find_grasp()
+        self.time = 0.0
+
+    def _connect(self) -> None:
+        """Open the client and load the arm and the mechanism."""
+        self.client = pb.connect(pb.GUI if self._gui else pb.DIRECT)
         pb.setGravity(0, 0, -self.physics.gravity, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=self.physics.dt,
@@ -105,10 +120,19 @@ class World:
             physicsClientId=self.client,
         )
         self.robot = Robot(self.client)
-        self.mechanism = Mechanism(self.client, task, write_mechanism_urdf(task, urdf_dir))
-        self.constraint: int | None = None
-        self.q_grasp = self.find_grasp()
-        self.time = 0.0
+        self.mechanism = Mechanism(self.client, self.task, self._urdf_path)
+        self.constraint = None
+
+    def _finite(self) -> bool:
+        tool, _ = self.robot.tool_pose()
+        grip, _ = self.mechanism.grip_pose()
+        q, qd = self.robot.state()
+        return bool(
+            np.isfinite(tool).all()
+            and np.isfinite(qd).all()
+            and np.isfinite(grip).all()
+            and np.isfinite(q).all()
+        )
 
     # ------------------------------------------------------------------ grasp
     def find_grasp(self, tolerance: float = 1e-3) -> np.ndarray:
@@ -221,6 +245,12 @@ class World:
         """Start a roll-out: mechanism closed (latched), arm at the grasp pose, tool attached."""
         self.mechanism.reset(latched)
         self.robot.reset(self.q_grasp)
+        if not self._finite():
+            # a non-finite state survives resetJointState inside PyBullet: rebuild the client
+            self.close()
+            self._connect()
+            self.mechanism.reset(latched)
+            self.robot.reset(self.q_grasp)
         self.attach()
         self.time = 0.0
 

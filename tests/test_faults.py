@@ -1,0 +1,229 @@
+"""Simulator faults during learning: non-finite states, hung workers, and how they are reported.
+
+* A world whose state goes non-finite mid roll-out (NaN written into the arm's joint state
+  through PyBullet, from a patched ``World.inner_step`` in this process) ends that roll-out with
+  ``FAULT_NONFINITE``; it is costed above every possible success, the other experiments are
+  untouched, and learning goes on with finite weights.
+* A worker stopped with SIGSTOP during a roll-out is detected by the simulator's timeout,
+  restarted, and its share is rerun: the result equals the unfaulted one bit for bit.
+* ``torchdoor.learn.run`` logs every fault as a warning (``monitor.fault_messages``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pybullet as pb
+import pytest
+import torch
+
+from torchdoor import monitor
+from torchdoor.learn import run
+from torchdoor.learner import Config, Learner, LearnerConfig
+from torchdoor.sim.batched import BatchedSimulator, SimSetup
+from torchdoor.sim.rollout import FAULT_NONE, FAULT_NONFINITE, RolloutConfig, RolloutResult
+from torchdoor.sim.task import TaskSpec, load_task
+from torchdoor.sim.world import World
+
+E = 2
+
+
+def _config(rollouts: int = 3) -> Config:
+    """1 s roll-outs (T = 10 learning samples)."""
+    return Config(
+        learner=LearnerConfig(rollouts=rollouts, sigma2=50.0),
+        rollout=RolloutConfig(episode_length=1.0),
+    )
+
+
+def _setup(task: TaskSpec, cfg: Config) -> SimSetup:
+    return SimSetup(task, cfg.physics, cfg.rollout, cfg.controller, cfg.policy)
+
+
+def _assert_same(a: RolloutResult, b: RolloutResult) -> None:
+    for f in dataclasses.fields(RolloutResult):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert torch.equal(x, y), f.name
+
+
+@pytest.fixture(scope="module")
+def task() -> TaskSpec:
+    return load_task("door")
+
+
+class NanInjector:
+    """Patch for ``World.inner_step``: after ``after_s`` of a roll-out (mid outer step, so that
+    PyBullet steps on with the NaN), writes NaN joint positions and velocities into the first
+    world stepped (world 0 with ``n_workers=0``), for the next ``budget`` roll-outs of it."""
+
+    def __init__(self, budget: int, after_s: float = 0.21) -> None:
+        self.budget, self.after_s = budget, after_s
+        self.target: World | None = None
+        self.injected = 0
+        self._armed_at: float | None = None
+        self.original = World.inner_step
+
+    def __call__(self, world: World, *args, **kwargs):
+        out = self.original(world, *args, **kwargs)
+        if self.target is None:
+            self.target = world
+        if world is self.target and self.budget > 0 and world.time >= self.after_s:
+            r = world.robot
+            for j in r.joints:
+                pb.resetJointState(r.body, j, math.nan, math.nan, physicsClientId=world.client)
+            self.budget -= 1
+            self.injected += 1
+        return out
+
+
+@pytest.fixture
+def nan_world(monkeypatch: pytest.MonkeyPatch) -> Iterator[NanInjector]:
+    inj = NanInjector(budget=1)
+
+    def inner_step(self: World, *args, **kwargs):  # a function, so that it binds as a method
+        return inj(self, *args, **kwargs)
+
+    monkeypatch.setattr(World, "inner_step", inner_step)
+    yield inj
+
+
+# --------------------------------------------------------------------------- (a) non-finite
+
+
+def test_nonfinite_state_is_a_costed_failure_and_learning_goes_on(
+    task: TaskSpec, nan_world: NanInjector
+) -> None:
+    cfg = _config()
+    learner = Learner(cfg, task.target, E, seed=0)
+    clean = Learner(cfg, task.target, E, seed=0)
+    with BatchedSimulator(_setup(task, cfg), E, n_workers=0) as sim:
+        rec = learner.cycle(sim)  # exploration roll-out: world 0 goes NaN at 0.21 s
+        assert nan_world.injected == 1
+        assert rec.fault.tolist() == [FAULT_NONFINITE, FAULT_NONE]
+        assert not bool(rec.success[0])
+        # costed as the worst failure: above C_fail, the largest cost any success can reach
+        cc, rc = cfg.controller, cfg.rollout
+        c_fail = cfg.costs.failure_offset(
+            rc.episode_length, cc.v_d, math.hypot(cc.max_force, cc.max_torque)
+        )
+        assert rec.terminal_cost[0].item() == pytest.approx(c_fail + cfg.costs.fail_weight)
+        assert rec.terminal_cost[0].item() > c_fail >= rc.episode_length
+        assert math.isfinite(rec.total_cost[0].item())
+        # the learner's state stays finite: the NaN roll-out is kept out of the update
+        assert bool(torch.isfinite(learner.weights).all())
+        assert bool(torch.isfinite(learner.sampler.terminal_cost[learner.sampler.valid]).all())
+        for v in learner.sampler.extras.values():
+            assert bool(torch.isfinite(v).all())
+        assert monitor.fault_messages(rec)[0] == (
+            "roll-out 1, experiment 0: exploration roll-out ended early (non-finite state); "
+            "costed as a failure"
+        )
+        # learning goes on: more cycles, finite weights, the healthy experiment never faults
+        # (world 0 itself stays broken: see test_world_recovers_after_nonfinite_state)
+        for _ in range(2):
+            nxt = learner.cycle(sim)
+            assert nxt.fault[1].item() == FAULT_NONE
+            assert bool(torch.isfinite(learner.weights).all())
+        assert learner.rollout_index == 3
+        # the healthy experiment learned exactly as in a run without the fault
+        nan_world.budget = 0
+        for _ in range(3):
+            clean.cycle(sim)
+    for a, b in zip(learner.history, clean.history, strict=True):
+        assert torch.equal(a.terminal_cost[1], b.terminal_cost[1])
+    assert torch.equal(learner.weights[1], clean.weights[1])
+
+
+# --------------------------------------------------------------------------- (b) hung worker
+
+
+def test_hung_worker_is_detected_restarted_and_rerun(task: TaskSpec) -> None:
+    """SIGSTOP one worker right after it received its share; a 2 s timeout finds it."""
+    cfg = _config()
+    plan = Learner(cfg, task.target, E, seed=4).plan()
+    with BatchedSimulator(_setup(task, cfg), E, n_workers=0) as local:
+        reference = local.run(plan)
+    # workers start (and restart) under the generous timeout; roll-outs under a small one
+    sim = BatchedSimulator(_setup(task, cfg), E, n_workers=2, timeout=120)
+    sim.timeout = 2.0
+    victim = sim._workers[1]
+    old_pid = victim.proc.pid
+    sent = threading.Event()
+    original = victim.send_plan
+
+    def send_and_signal(p) -> None:
+        original(p)
+        sent.set()
+
+    victim.send_plan = send_and_signal
+
+    def stopper() -> None:
+        assert sent.wait(60)
+        os.kill(old_pid, signal.SIGSTOP)
+
+    thread = threading.Thread(target=stopper)
+    try:
+        thread.start()
+        t0 = time.monotonic()
+        result = sim.run(plan)
+        elapsed = time.monotonic() - t0
+        thread.join()
+        del victim.send_plan
+        assert sim.restarts == 1
+        assert elapsed >= sim.timeout  # it was the timeout that caught the hang
+        new_pid = sim.worker_pids()[1]
+        assert new_pid != old_pid and not os.path.exists(f"/proc/{old_pid}")
+        _assert_same(result, reference)
+        _assert_same(sim.run(plan), reference)  # the replacement keeps working
+    finally:
+        thread.join()
+        sim.close()
+
+
+# --------------------------------------------------------------------------- (c) logging
+
+
+def test_run_logs_the_fault(
+    task: TaskSpec, nan_world: NanInjector, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    with caplog.at_level(logging.WARNING, logger="torchdoor"):
+        res = run(task, _config(2), E, 0, 0, tmp_path, progress=False, tensorboard=False)
+    assert nan_world.injected == 1
+    warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert warnings and all(r.name == "torchdoor" for r in warnings)
+    assert warnings[0].getMessage() == (
+        "roll-out 1, experiment 0: exploration roll-out ended early (non-finite state); "
+        "costed as a failure"
+    )
+    assert all("experiment 0" in r.getMessage() for r in warnings)  # only the faulted world
+    assert res.summary["exploration_faults"] >= 1
+    assert res.summary["rollouts"] == 2  # the run went on to the end
+    assert (tmp_path / "summary.json").is_file()
+
+
+def test_world_recovers_after_nonfinite_state(task: TaskSpec) -> None:
+    import numpy as np
+
+    w = World(task)
+    try:
+        w.reset()
+        for _ in range(10):
+            w.inner_step([0.0] * 7, [1.0] * 7)
+        for j in w.robot.joints:
+            pb.resetJointState(w.robot.body, j, math.nan, math.nan, physicsClientId=w.client)
+        w.inner_step([0.0] * 7, [1.0] * 7)  # one more physics step with the NaN arm
+        w.reset()
+        assert np.isfinite(w.mechanism.grip_pose()[0]).all()
+        for _ in range(10):
+            w.inner_step([0.0] * 7, [1.0] * 7)
+        assert np.isfinite(w.robot.state()[0]).all()
+    finally:
+        w.close()
