@@ -80,6 +80,15 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     assert len(acc.Scalars("explore/terminal_cost")) == 2
     assert (out / "fig2_terminal_cost.png").stat().st_size > 0
     assert (out / "fig4_force_profiles.png").stat().st_size > 0
+    # replay without a display writes a GIF of the greedy roll-out
+    from PIL import Image
+
+    from torchdoor.replay import main as replay_main
+
+    gif = tmp_path / "replay.gif"
+    assert replay_main([str(out), "--experiment", "1", "--gif", str(gif), "--fps", "5"]) == 0
+    with Image.open(gif) as im:
+        assert im.n_frames >= 2
 
 
 def test_cli_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

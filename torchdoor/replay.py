@@ -83,9 +83,9 @@ def replay(
     plan = greedy_plan(data, config, experiment)
     frames = []
     every = max(1, round(1.0 / (fps * config.rollout.outer_dt)))
-    target = list(task.position)
-    target[1] *= 0.5
-    view = pb.computeViewMatrixFromYawPitchRoll(target, 1.9, -60.0, -25.0, 0.0, 2)
+    # look at the middle between the robot's base and the mechanism, from the robot's left rear
+    target = [0.5 * task.position[0], 0.5 * task.position[1], 0.5 * task.position[2]]
+    view = pb.computeViewMatrixFromYawPitchRoll(target, 2.3, -50.0, -20.0, 0.0, 2)
     proj = pb.computeProjectionMatrixFOV(50.0, size[0] / size[1], 0.05, 10.0)
 
     def grab(step: int, t: float) -> None:
