@@ -11,6 +11,7 @@ learner:
   time_weighting: true
   encode: aligned       # see torchdoor/learner.py; "time" = the paper's fit on the time phase
   ridge: 1.0
+  cost_resolution: 0.0   # smallest decisive cost spread for PI^2 (0 = scale-free); 1-10 did not help
   sampler_size: 10      # importance sampler length L
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
 controller:

@@ -325,3 +325,19 @@ def test_toy_via_point_pi2_beats_random_search(mode: str, K: int, max_rollouts: 
     assert pi2_med[-1] < rs_med[-1]
     assert n_rs is None or n_rs > n_pi2
     assert pi2[-1].mean() < rs[-1].mean()
+
+
+def test_min_range_keeps_noise_sized_spreads_near_uniform() -> None:
+    """With ``min_range`` larger than the cost spread the weights stay near uniform; a spread
+    larger than it is weighted exactly as the scale-free form."""
+    valid = torch.ones(1, 4, dtype=torch.bool)
+    small = torch.tensor([[10.0, 10.1, 10.2, 10.3]])
+    free = episodic_weights(small, valid, h=10.0)
+    damped = episodic_weights(small, valid, h=10.0, min_range=3.0)
+    assert free[0, 0] > 0.9  # scale-free: the noise-sized winner takes it all
+    assert float(damped.max() - damped.min()) < 0.75 * float(free.max() - free.min())
+    assert torch.allclose(damped.sum(-1), torch.ones(1))
+    wide = torch.tensor([[0.0, 5.0, 10.0, 20.0]])
+    assert torch.allclose(
+        episodic_weights(wide, valid, h=10.0, min_range=3.0), episodic_weights(wide, valid, h=10.0)
+    )

@@ -46,6 +46,9 @@ class LearnerConfig:
             phase at which each wrench was applied; kernels the roll-out never reached keep
             the exploration weights instead of being re-timed.
         ridge: regulariser of the ``aligned`` residual fit (toward no change).
+        cost_resolution: the smallest spread of costs PI² treats as decisive (cost units); where
+            every stored roll-out lies within it (e.g. all failed alike), the update averages
+            them instead of following a noise-sized winner. 0 = the scale-free PI².
         sampler_size: L, roll-outs kept by the importance sampler.
         greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
     """
@@ -59,6 +62,7 @@ class LearnerConfig:
     time_weighting: bool = True
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 0.1
+    cost_resolution: float = 0.0
     sampler_size: int = 10
     greedy_every: int = 1
 
@@ -68,6 +72,7 @@ class LearnerConfig:
         require(0 < self.decay <= 1, "decay", "must be in (0, 1]")
         require(self.h > 0, "h", "must be > 0")
         require(self.ridge >= 0, "ridge", "must be >= 0")
+        require(self.cost_resolution >= 0, "cost_resolution", "must be >= 0")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
 
@@ -151,7 +156,12 @@ class Learner:
             extras={"distance": (self.T,), "phase": (self.T,)},
         )
         self.noise = NoiseSchedule(max(config.learner.sigma2, 1e-12), config.learner.decay)
-        self.pi2 = PI2(config.learner.h, config.learner.update, config.learner.time_weighting)
+        self.pi2 = PI2(
+            config.learner.h,
+            config.learner.update,
+            config.learner.time_weighting,
+            config.learner.cost_resolution,
+        )
         self.generator = torch.Generator().manual_seed(seed)
         self.rollout_index = 0
         self.history: list[CycleRecord] = []

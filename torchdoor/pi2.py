@@ -37,8 +37,13 @@ __all__ = [
 ]
 
 
-def _exp_weights(cost: Tensor, valid: Tensor, h: float, dim: int) -> Tensor:
-    """``softmax(-h (S - min S) / (max S - min S))`` over ``dim``, restricted to ``valid``."""
+def _exp_weights(cost: Tensor, valid: Tensor, h: float, dim: int, min_range: float = 0.0) -> Tensor:
+    """``softmax(-h (S - min S) / max(max S - min S, min_range))`` over ``dim`` (``valid`` only).
+
+    ``min_range`` (cost units, default 0 = the scale-free form) is the smallest cost difference
+    treated as decisive: where all roll-outs lie within it, the weights stay close to uniform
+    instead of turning noise-sized differences into a winner-takes-all choice.
+    """
     if not h > 0:
         raise ValueError(f"h must be > 0, got {h}")
     v = valid
@@ -47,7 +52,7 @@ def _exp_weights(cost: Tensor, valid: Tensor, h: float, dim: int) -> Tensor:
     c = torch.where(v, cost, zero)  # invalid entries may hold garbage (NaN/inf)
     cmin = torch.where(v, c, inf).amin(dim=dim, keepdim=True)
     cmax = torch.where(v, c, -inf).amax(dim=dim, keepdim=True)
-    rng = cmax - cmin
+    rng = (cmax - cmin).clamp_min(min_range)
     ok = torch.isfinite(rng) & (rng > 0)
     rng_safe = torch.where(ok, rng, torch.ones_like(rng))
     cmin_safe = torch.where(torch.isfinite(cmin), cmin, zero)
@@ -58,7 +63,9 @@ def _exp_weights(cost: Tensor, valid: Tensor, h: float, dim: int) -> Tensor:
     return torch.where(any_valid & v, p, torch.zeros_like(p))
 
 
-def pi2_timestep_weights(cost_to_go: Tensor, valid: Tensor, h: float = 10.0) -> Tensor:
+def pi2_timestep_weights(
+    cost_to_go: Tensor, valid: Tensor, h: float = 10.0, min_range: float = 0.0
+) -> Tensor:
     """Per-time-step roll-out probabilities of PI².
 
     ``P_j(k) = exp(-h S~_j(k)) / sum_l exp(-h S~_l(k))`` with
@@ -87,10 +94,12 @@ def pi2_timestep_weights(cost_to_go: Tensor, valid: Tensor, h: float = 10.0) -> 
             f"valid must be a bool tensor of shape (E, L)={tuple(cost_to_go.shape[:2])}, "
             f"got {valid.dtype} {tuple(valid.shape)}"
         )
-    return _exp_weights(cost_to_go, valid.unsqueeze(-1), h, dim=1)
+    return _exp_weights(cost_to_go, valid.unsqueeze(-1), h, dim=1, min_range=min_range)
 
 
-def episodic_weights(cost: Tensor, valid: Tensor, h: float = 10.0) -> Tensor:
+def episodic_weights(
+    cost: Tensor, valid: Tensor, h: float = 10.0, min_range: float = 0.0
+) -> Tensor:
     """Episodic (PI^BB) roll-out probabilities ``w ∝ exp(-h (J - min J) / (max J - min J))``.
 
     Parameters
@@ -113,7 +122,7 @@ def episodic_weights(cost: Tensor, valid: Tensor, h: float = 10.0) -> Tensor:
             f"valid must be a bool tensor of shape {tuple(cost.shape)}, "
             f"got {valid.dtype} {tuple(valid.shape)}"
         )
-    return _exp_weights(cost, valid, h, dim=1)
+    return _exp_weights(cost, valid, h, dim=1, min_range=min_range)
 
 
 def cost_to_go(step_costs: Tensor, terminal: Tensor) -> Tensor:
@@ -468,11 +477,14 @@ class PI2:
         projection of :func:`pi2_update`; ``"episodic"``: PI^BB weights from the total cost.
     time_weighting : bool
         Use ``a(k) = T - k`` in the per-step projection.
+    min_range : float
+        Smallest cost spread treated as decisive (see :func:`_exp_weights`); 0 = scale-free.
     """
 
     h: float = 10.0
     mode: Literal["per_step", "episodic"] = "per_step"
     time_weighting: bool = True
+    min_range: float = 0.0
 
     def update(
         self,
@@ -490,9 +502,9 @@ class PI2:
         h = self.h if h is None else h
         if mode == "per_step":
             S = cost_to_go(sampler.step_costs, sampler.terminal_cost)
-            P = pi2_timestep_weights(S, sampler.valid, h)
+            P = pi2_timestep_weights(S, sampler.valid, h, self.min_range)
             return pi2_update(sampler.weights, P, features, self.time_weighting)
         if mode == "episodic":
-            w = episodic_weights(sampler.total_cost, sampler.valid, h)
+            w = episodic_weights(sampler.total_cost, sampler.valid, h, self.min_range)
             return episodic_update(sampler.weights, w)
         raise ValueError(f"mode must be 'per_step' or 'episodic', got {mode!r}")
