@@ -129,3 +129,11 @@ def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=False)["weights"]
     wb = torch.load(tmp_path / "resumed" / "policy.pt", weights_only=False)["weights"]
     assert torch.equal(wa, wb)
+
+
+def test_learn_yaml_states_the_defaults() -> None:
+    """configs/learn.yaml and the dataclass defaults describe the same learner."""
+    from torchdoor.config import to_dict
+    from torchdoor.learner import Config
+
+    assert to_dict(load_config()) == to_dict(Config())

@@ -61,7 +61,7 @@ class LearnerConfig:
     update: Literal["per_step", "episodic"] = "per_step"
     time_weighting: bool = True
     encode: Literal["time", "aligned"] = "aligned"
-    ridge: float = 0.1
+    ridge: float = 1.0
     cost_resolution: float = 0.0
     sampler_size: int = 10
     greedy_every: int = 1
