@@ -14,7 +14,7 @@ Everything is a torch tensor with a leading world dimension K; nothing here touc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import torch
@@ -113,7 +113,6 @@ class RolloutPlan:
     valid: Tensor
     greedy: bool = False
     rollout_index: int = 0
-    meta: dict = field(default_factory=dict)
 
     @property
     def n_worlds(self) -> int:
@@ -131,7 +130,6 @@ class RolloutPlan:
             valid=self.valid[idx],
             greedy=self.greedy,
             rollout_index=self.rollout_index,
-            meta=dict(self.meta),
         )
 
 

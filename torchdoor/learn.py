@@ -53,10 +53,7 @@ def load_config(
     data: dict[str, Any] = load_yaml(path) if path is not None else {}
     source = str(path) if path is not None else "<defaults>"
     if overrides:
-        try:
-            apply_overrides(data, overrides)
-        except ConfigError:
-            raise
+        apply_overrides(data, overrides)
         source += " + --set"
     return from_mapping(Config, data, source=source)
 
