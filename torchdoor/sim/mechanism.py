@@ -9,7 +9,9 @@ the robot meets the mechanism through the grasp constraint alone, so the grasp c
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -109,13 +111,23 @@ def mechanism_urdf(task: TaskSpec) -> str:
 
 
 def write_mechanism_urdf(task: TaskSpec, directory: str | Path | None = None) -> Path:
-    """Write :func:`mechanism_urdf` to a file (PyBullet loads URDF from paths only)."""
-    folder = (
-        Path(directory) if directory is not None else Path(tempfile.mkdtemp(prefix="torchdoor_"))
-    )
+    """Write :func:`mechanism_urdf` to a file (PyBullet loads URDF from paths only).
+
+    Without ``directory`` the file goes to a shared cache folder under the system's temporary
+    directory, named by a hash of its text, so that many worlds and processes reuse one file.
+    """
+    text = mechanism_urdf(task)
+    if directory is None:
+        folder = Path(tempfile.gettempdir()) / "torchdoor-urdf"
+        name = f"{task.name}-{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
+    else:
+        folder, name = Path(directory), f"{task.name}.urdf"
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{task.name}.urdf"
-    path.write_text(mechanism_urdf(task))
+    path = folder / name
+    if not path.is_file() or path.read_text() != text:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: concurrent workers never read a half-written file
     return path
 
 
