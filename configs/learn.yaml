@@ -12,6 +12,7 @@ learner:
   encode: aligned       # see torchdoor/learner.py; "time" = the paper's fit on the time phase
   ridge: 1.0
   cost_resolution: 0.0   # smallest decisive cost spread for PI^2 (0 = scale-free); 1-10 did not help
+  prior_shrink: 0.15     # until a roll-out succeeds, pull the policy 15 % back toward zero per update
   sampler_size: 10      # importance sampler length L
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
 controller:

@@ -137,3 +137,41 @@ def test_learn_yaml_states_the_defaults() -> None:
     from torchdoor.learner import Config
 
     assert to_dict(load_config()) == to_dict(Config())
+
+
+def test_prior_shrink_pulls_an_unsuccessful_policy_toward_zero() -> None:
+    """Until a stored roll-out succeeds, each update scales the PI² result by 1 - prior_shrink."""
+    from torchdoor.learner import Learner
+    from torchdoor.sim.rollout import RolloutResult
+
+    cfg = load_config(overrides=["learner.prior_shrink=0.5"])
+    off = load_config(overrides=["learner.prior_shrink=0"])
+    E, T = 2, cfg.rollout.n_learn
+    g = torch.Generator().manual_seed(0)
+    z = torch.zeros(E, T)
+    result = RolloutResult(
+        wrench=torch.randn(E, T, 6, generator=g),
+        policy_wrench=torch.zeros(E, T, 6),
+        speed=z,
+        ang_speed=z,
+        distance=torch.cumsum(torch.full((E, T), 0.01), -1),
+        phase=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
+        phase_mean=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
+        controller=z,
+        opening=z,
+        handle=z,
+        latched=torch.ones(E, T, dtype=torch.bool),
+        tool_pos=torch.zeros(E, T, 3),
+        length=torch.full((E,), T),
+        success=torch.tensor([False, True]),
+        time_to_open=torch.tensor([6.0, 2.0]),
+        max_opening=torch.tensor([0.0, 0.3]),
+        final_opening=torch.tensor([0.0, 0.3]),
+        fault=torch.zeros(E, dtype=torch.long),
+        max_grasp_error=torch.zeros(E),
+    )
+    shrunk, plain = Learner(cfg, 0.3, E), Learner(off, 0.3, E)
+    for L in (shrunk, plain):
+        L.learn_from(result, L.plan())
+    assert torch.allclose(shrunk.weights[0], 0.5 * plain.weights[0])  # failed: pulled back
+    assert torch.allclose(shrunk.weights[1], plain.weights[1])  # succeeded: untouched

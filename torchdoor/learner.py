@@ -49,6 +49,10 @@ class LearnerConfig:
         cost_resolution: the smallest spread of costs PI² treats as decisive (cost units); where
             every stored roll-out lies within it (e.g. all failed alike), the update averages
             them instead of following a noise-sized winner. 0 = the scale-free PI².
+        prior_shrink: while no stored roll-out of an experiment has succeeded, its updated
+            weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
+            profile), so a policy that found nothing does not random-walk into pushing against
+            stops. 0 = off.
         sampler_size: L, roll-outs kept by the importance sampler.
         greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
     """
@@ -63,6 +67,7 @@ class LearnerConfig:
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 1.0
     cost_resolution: float = 0.0
+    prior_shrink: float = 0.15
     sampler_size: int = 10
     greedy_every: int = 1
 
@@ -73,6 +78,7 @@ class LearnerConfig:
         require(self.h > 0, "h", "must be > 0")
         require(self.ridge >= 0, "ridge", "must be >= 0")
         require(self.cost_resolution >= 0, "cost_resolution", "must be >= 0")
+        require(0 <= self.prior_shrink < 1, "prior_shrink", "must be in [0, 1)")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
 
@@ -245,6 +251,15 @@ class Learner:
             extras={"distance": r.distance, "phase": self._phase_table(r)},
         )
         new = self.pi2.update(self.sampler, self.features)
+        if self.cfg.learner.prior_shrink > 0:
+            c_fail = self.cfg.costs.failure_offset(
+                self.cfg.rollout.episode_length,
+                self.cfg.controller.v_d,
+                math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
+            )
+            found = (self.sampler.valid & (self.sampler.terminal_cost < c_fail)).any(-1)
+            keep = torch.where(found, 1.0, 1.0 - self.cfg.learner.prior_shrink)
+            new = new * keep.view(-1, 1, 1)
         has = self.sampler.valid.any(-1)
         self.weights = torch.where(has.view(-1, 1, 1), new, self.weights)
         rec = CycleRecord(
