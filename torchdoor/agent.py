@@ -175,7 +175,7 @@ class Agent:
 
     def time_phase(self, t: float) -> float:
         """Canonical phase (18) at time t: exp(-alpha_s t / T)."""
-        return float(torch.exp(torch.tensor(-self.cfg.alpha_s * t / self.T)))
+        return math.exp(-self.cfg.alpha_s * t / self.T)
 
     def phase(self, t: float, speed: Tensor, ang_speed: Tensor, dt: float) -> Tensor:
         """Advance nu by one outer step of length ``dt`` and return the auxiliary phase (K,).

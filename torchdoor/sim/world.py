@@ -268,7 +268,8 @@ class World:
             damping: joint damping D (7,) N m s/rad (sequence of floats).
             posture: optional null-space pose keeping of (12) evaluated at this inner step,
                 ``(N^T (7, 7), q_pref (7,), stiffness, damping)``: adds
-                ``N^T (stiffness (q_pref - q) - damping qdot)`` with the projector held from
+                ``N^T (stiffness (q_pref - q) - damping qdot)`` (the numpy form of
+                :func:`torchdoor.controller.posture_torque`) with the projector held from
                 the outer loop. Posture feedback held for a whole outer period (50 ms) makes the
                 light wrist joints unstable; at the inner rate it is not.
 
