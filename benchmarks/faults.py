@@ -8,7 +8,7 @@ Three runs of the same seeded learning job (``Learner`` + ``BatchedSimulator``, 
 * **process faults**: ``--workers`` processes; a seeded thread sends SIGKILL (``--kills``) or
   SIGSTOP (a hang, ``--hangs``) to a random worker at a random moment of a random roll-out, and
   the simulator's roll-out timeout is ``--timeout`` seconds;
-* **non-finite states**: in process, a patched ``World.inner_step`` writes NaN joint states into
+* **non-finite states**: in process, a patched ``World.step_torque`` writes NaN joint states into
   a random world at a random time of ``--nonfinite`` random exploration roll-outs.
 
 "Lost" roll-outs are (roll-out, experiment) records that differ from the reference: for process
@@ -159,11 +159,11 @@ def process_faults(
 
 
 class _NanInjector:
-    """``World.inner_step`` that writes NaN joint states into a chosen world at a chosen time."""
+    """``World.step_torque`` that writes NaN joint states into a chosen world at a chosen time."""
 
     def __init__(self, schedule: dict[int, tuple[int, float]]) -> None:
         self.schedule = schedule  # exploration roll-out index -> (world index, time s)
-        self.original = World.inner_step
+        self.original = World.step_torque
         self.worlds: list[World] = []
         self.rollout = -1
         self.injected: list[tuple[int, int]] = []
@@ -192,7 +192,7 @@ def nonfinite_faults(
         for r in rng.sample(range(R), k=min(args.nonfinite, R))
     }
     inj = _NanInjector(schedule)
-    World.inner_step = lambda self, *a, **k: inj.step(self, *a, **k)  # type: ignore[method-assign]
+    World.step_torque = lambda self, *a, **k: inj.step(self, *a, **k)  # type: ignore[method-assign]
     try:
         sim = BatchedSimulator(setup, args.experiments, n_workers=0)
         inj.worlds = sim._local.worlds if sim._local is not None else []
@@ -208,7 +208,7 @@ def nonfinite_faults(
         finally:
             sim.close()
     finally:
-        World.inner_step = inj.original  # type: ignore[method-assign]
+        World.step_torque = inj.original  # type: ignore[method-assign]
     detected = sum(
         int(out.learner.history[r].fault[e]) == FAULT_NONFINITE
         for r, e in inj.injected

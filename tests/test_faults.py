@@ -1,8 +1,8 @@
 """Simulator faults during learning: non-finite states, hung workers, and how they are reported.
 
 * A world whose state goes non-finite mid roll-out (NaN written into the arm's joint state
-  through PyBullet, from a patched ``World.inner_step`` in this process) ends that roll-out with
-  ``FAULT_NONFINITE``; it is costed above every possible success, the other experiments are
+  through PyBullet, from a patched ``World.step_torque`` in this process) ends that roll-out
+  with ``FAULT_NONFINITE``; it is costed above every possible success, the other experiments are
   untouched, and learning goes on with finite weights.
 * A worker stopped with SIGSTOP during a roll-out is detected by the simulator's timeout,
   restarted, and its share is rerun: the result equals the unfaulted one bit for bit.
@@ -60,16 +60,17 @@ def task() -> TaskSpec:
 
 
 class NanInjector:
-    """Patch for ``World.inner_step``: after ``after_s`` of a roll-out (mid outer step, so that
-    PyBullet steps on with the NaN), writes NaN joint positions and velocities into the first
-    world stepped (world 0 with ``n_workers=0``), for the next ``budget`` roll-outs of it."""
+    """Patch for ``World.step_torque`` (one physics step of one world): after ``after_s`` of a
+    roll-out (mid outer step, so that PyBullet steps on with the NaN), writes NaN joint
+    positions and velocities into the first world stepped (world 0 with ``n_workers=0``), for
+    the next ``budget`` roll-outs of it."""
 
     def __init__(self, budget: int, after_s: float = 0.21) -> None:
         self.budget, self.after_s = budget, after_s
         self.target: World | None = None
         self.injected = 0
         self._armed_at: float | None = None
-        self.original = World.inner_step
+        self.original = World.step_torque
 
     def __call__(self, world: World, *args, **kwargs):
         out = self.original(world, *args, **kwargs)
@@ -88,10 +89,10 @@ class NanInjector:
 def nan_world(monkeypatch: pytest.MonkeyPatch) -> Iterator[NanInjector]:
     inj = NanInjector(budget=1)
 
-    def inner_step(self: World, *args, **kwargs):  # a function, so that it binds as a method
+    def step_torque(self: World, *args, **kwargs):  # a function, so that it binds as a method
         return inj(self, *args, **kwargs)
 
-    monkeypatch.setattr(World, "inner_step", inner_step)
+    monkeypatch.setattr(World, "step_torque", step_torque)
     yield inj
 
 

@@ -164,10 +164,12 @@ class Mechanism:
         specs[self.opening_joint] = task.opening
         specs[self.handle_joint] = task.handle
         self._specs: list[JointSpec] = specs  # type: ignore[assignment]
-        self._stiffness = np.array([s.spring_stiffness for s in self._specs])
-        self._rest = np.array([s.spring_rest for s in self._specs])
-        self._has_spring = bool(np.any(self._stiffness > 0))
-        self._stiffness_list, self._rest_list = self._stiffness.tolist(), self._rest.tolist()
+        # (joint, stiffness, rest) of every joint with a return spring
+        self._springs = [
+            (j, s.spring_stiffness, s.spring_rest)
+            for j, s in enumerate(self._specs)
+            if s.spring_stiffness > 0
+        ]
         for j in self._joints:
             pb.changeDynamics(
                 self.body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
@@ -206,29 +208,33 @@ class Mechanism:
         return o[0], h[0], o[1], h[1]
 
     # ------------------------------------------------------------------ per step
-    def pre_step(self) -> tuple[float, float]:
-        """Update latch and springs before ``stepSimulation``; returns (opening, handle)."""
-        s0, s1 = pb.getJointStates(self.body, self._joints, physicsClientId=self.client)
+    def pre_step(self) -> None:
+        """Update latch and springs before ``stepSimulation`` (once per simulation step).
+
+        The springs' torques ``k (rest - q)`` are sent for the coming step; the latch frees the
+        opening joint once the handle reaches ``latch.threshold`` and engages again once the
+        handle is back below it with the mechanism below ``latch.relatch_below``. PyBullet is
+        called with positional arguments: keyword parsing costs as much as the call itself.
+        """
+        body, c = self.body, self.client
+        s0, s1 = pb.getJointStates(body, self._joints, c)
         pos = (s0[0], s1[0])
-        if self._has_spring:
-            k, rest = self._stiffness_list, self._rest_list
-            torque = [-k[0] * (pos[0] - rest[0]), -k[1] * (pos[1] - rest[1])]
-            pb.setJointMotorControlArray(
-                self.body,
-                self._joints,
-                pb.TORQUE_CONTROL,
-                forces=torque,
-                physicsClientId=self.client,
+        for j, k, rest in self._springs:
+            torque = -k * (pos[j] - rest)
+            pb.setJointMotorControl2(
+                body, j, pb.TORQUE_CONTROL, 0.0, 0.0, torque, 0.1, 1.0, -1.0, c
             )
-        opening, handle = float(pos[self.opening_joint]), float(pos[self.handle_joint])
-        latch = self.task.latch
         if not self.latch_enabled:
-            return opening, handle
-        if self.latched and handle >= latch.threshold:
-            self._release_latch()
-        elif not self.latched and handle < latch.threshold and opening < latch.relatch_below:
-            self._engage_latch(opening)
-        return opening, handle
+            return
+        handle = pos[self.handle_joint]
+        if self.latched:
+            if handle >= self.task.latch.threshold:
+                self._release_latch()
+        elif (
+            handle < self.task.latch.threshold
+            and pos[self.opening_joint] < self.task.latch.relatch_below
+        ):
+            self._engage_latch(pos[self.opening_joint])
 
     def _engage_latch(self, opening: float) -> None:
         spec = self.task.opening

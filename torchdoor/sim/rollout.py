@@ -9,7 +9,6 @@ each world. Signals are recorded at the learning rate ``learn_dt`` and returned 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -21,7 +20,7 @@ from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
 from torchdoor.config import require
 from torchdoor.controller import ControllerConfig, OuterLoop, joint_torque
 from torchdoor.kinematics import ArmKinematics, nullspace_projector
-from torchdoor.sim.world import World
+from torchdoor.sim.world import World, inner_loop_law, step_worlds
 
 FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
 FAULT_NAMES = {
@@ -172,122 +171,138 @@ def run_rollouts(
         controller.max_force,
         controller.max_torque,
     )
-    damping = list(rollout.joint_damping)
-    q_pref_np = np.stack([w.q_grasp for w in worlds])
+    damping = np.asarray(rollout.joint_damping, dtype=float)
+    q_pref = np.stack([w.q_grasp for w in worlds])
     k_null, d_null = controller.null_stiffness, controller.null_damping
-    lower = worlds[0].robot.lower + rollout.joint_limit_margin
-    upper = worlds[0].robot.upper - rollout.joint_limit_margin
-    vel_lim = worlds[0].robot.velocity_limits * rollout.velocity_factor
+    robot = worlds[0].robot
+    lower = robot.lower + rollout.joint_limit_margin
+    upper = robot.upper - rollout.joint_limit_margin
+    vel_lim = robot.velocity_limits * rollout.velocity_factor
+    opl = rollout.outer_per_learn
 
+    # recorded signals, numpy while stepping (per-world tensor indexing costs more than physics)
     rec = {
-        "wrench": torch.zeros(K, T, 6),
-        "policy_wrench": torch.zeros(K, T, 6),
-        "speed": torch.zeros(K, T),
-        "ang_speed": torch.zeros(K, T),
-        "distance": torch.zeros(K, T),
-        "phase": torch.zeros(K, T),
-        "phase_mean": torch.zeros(K, T),
-        "controller": torch.zeros(K, T),
-        "opening": torch.zeros(K, T),
-        "handle": torch.zeros(K, T),
-        "latched": torch.zeros(K, T, dtype=torch.bool),
-        "tool_pos": torch.zeros(K, T, 3),
+        "wrench": np.zeros((K, T, 6), np.float32),
+        "policy_wrench": np.zeros((K, T, 6), np.float32),
+        "speed": np.zeros((K, T), np.float32),
+        "ang_speed": np.zeros((K, T), np.float32),
+        "distance": np.zeros((K, T), np.float32),
+        "phase": np.zeros((K, T), np.float32),
+        "phase_mean": np.zeros((K, T), np.float32),
+        "controller": np.zeros((K, T), np.float32),
+        "opening": np.zeros((K, T), np.float32),
+        "handle": np.zeros((K, T), np.float32),
+        "latched": np.zeros((K, T), bool),
+        "tool_pos": np.zeros((K, T, 3), np.float32),
     }
-    length = torch.full((K,), T, dtype=torch.long)
-    success = torch.zeros(K, dtype=torch.bool)
-    t_open = torch.full((K,), rollout.episode_length)
-    max_open = torch.zeros(K)
-    fault = torch.zeros(K, dtype=torch.long)
-    grasp_err = torch.zeros(K)
-    active = [True] * K
-    acc_wrench = torch.zeros(K, 6)
-    acc_policy = torch.zeros(K, 6)
-    acc = {k: torch.zeros(K) for k in ("speed", "ang_speed", "controller", "phase")}
-    n_outer = T * rollout.outer_per_learn
+    length = np.full(K, T, dtype=np.int64)
+    success = np.zeros(K, dtype=bool)
+    t_open = np.full(K, rollout.episode_length, dtype=np.float32)
+    max_open = np.zeros(K, dtype=np.float32)
+    fault = np.zeros(K, dtype=np.int64)
+    grasp_err = np.zeros(K, dtype=np.float32)
+    active = np.ones(K, dtype=bool)
+    n_outer = T * opl
     q = np.zeros((K, 7))
     qd = np.zeros((K, 7))
+    for i, w in enumerate(worlds):
+        q[i], qd[i] = w.joint_state()
     applied: torch.Tensor | None = None
 
-    for step in range(n_outer):
-        t = step * rollout.outer_dt
-        for i, w in enumerate(worlds):
-            q[i], qd[i] = w.robot.state()
-        q_t = torch.as_tensor(q, dtype=torch.float32)
-        pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
-        obs = outer.observe(pos, quat_wxyz, applied)
-        wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
-        applied = wrench
-        tau_c = joint_torque(J, wrench).tolist()
-        n_t = nullspace_projector(J, damping=controller.pinv_damping).transpose(-1, -2).numpy()
+    # no autograd bookkeeping in the loop: inference mode makes every small torch op cheaper
+    with torch.inference_mode():
+        # per-interval sums: wrench (6), policy wrench (6), speed, ang. speed, controller, phase
+        acc = torch.zeros(K, 16)
+        for step in range(n_outer):
+            t = step * rollout.outer_dt
+            q_t = torch.as_tensor(q, dtype=torch.float32)
+            pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
+            obs = outer.observe(pos, quat_wxyz, applied)
+            wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
+            applied = wrench
+            tau_c = joint_torque(J, wrench).double().numpy()
+            n_t = nullspace_projector(J, damping=controller.pinv_damping).transpose(-1, -2)
+            acc += torch.cat(
+                [
+                    wrench,
+                    agent.policy_wrench,
+                    obs["speed"][:, None],
+                    obs["ang_speed"][:, None],
+                    use_ctrl.float()[:, None],
+                    s_a[:, None],
+                ],
+                dim=1,
+            )
+            last_of_interval = (step + 1) % opl == 0
 
-        acc_wrench += wrench
-        acc_policy += agent.policy_wrench
-        acc["speed"] += obs["speed"]
-        acc["ang_speed"] += obs["ang_speed"]
-        acc["controller"] += use_ctrl.float()
-        acc["phase"] += s_a
-        last_of_interval = (step + 1) % rollout.outer_per_learn == 0
+            idx = np.flatnonzero(active)
+            bias, gain = inner_loop_law(
+                tau_c[idx], damping, (n_t.double().numpy()[idx], q_pref[idx], k_null, d_null)
+            )
+            run = [worlds[i] for i in idx]
+            step_worlds(run, rollout.inner_per_outer, bias, gain)
 
-        for i, w in enumerate(worlds):
-            if not active[i]:
-                continue
-            for _ in range(rollout.inner_per_outer):
-                w.inner_step(tau_c[i], damping, (n_t[i], q_pref_np[i], k_null, d_null))
-        # state after this outer step, for success and fault checks
-        for i, w in enumerate(worlds):
-            if not active[i]:
-                continue
-            opening, handle, _, _ = w.mechanism.joint_positions()
-            max_open[i] = max(float(max_open[i]), opening)
-            qi, qdi = w.robot.state()
-            err = w.grasp_error()
-            grasp_err[i] = max(float(grasp_err[i]), err)
-            code = FAULT_NONE
-            if not (
-                np.all(np.isfinite(qi)) and np.all(np.isfinite(qdi)) and math.isfinite(opening)
-            ):
-                code = FAULT_NONFINITE
-            elif np.any(np.abs(qdi) > vel_lim):
-                code = FAULT_VELOCITY
-            elif np.any(qi < lower) or np.any(qi > upper):
-                code = FAULT_JOINT_LIMIT
-            elif err > rollout.max_grasp_error:
-                code = FAULT_GRASP
-            k = step // rollout.outer_per_learn
-            if last_of_interval or code != FAULT_NONE or opening >= task.target:
-                n = (step % rollout.outer_per_learn) + 1
-                rec["wrench"][i, k] = acc_wrench[i] / n
-                rec["policy_wrench"][i, k] = acc_policy[i] / n
-                rec["speed"][i, k] = acc["speed"][i] / n
-                rec["ang_speed"][i, k] = acc["ang_speed"][i] / n
-                rec["controller"][i, k] = acc["controller"][i] / n
-                rec["distance"][i, k] = agent.nu[i]
-                rec["phase"][i, k] = s_a[i]
-                rec["phase_mean"][i, k] = acc["phase"][i] / n
-                rec["opening"][i, k] = opening if math.isfinite(opening) else 0.0
-                rec["handle"][i, k] = handle if math.isfinite(handle) else 0.0
-                rec["latched"][i, k] = w.mechanism.latched
-                tp, _ = w.robot.tool_pose()
-                rec["tool_pos"][i, k] = torch.as_tensor(np.nan_to_num(tp), dtype=torch.float32)
-            if code != FAULT_NONE:
-                fault[i] = code
-                active[i] = False
-                length[i] = k + 1
-            elif opening >= task.target:
-                success[i] = True
-                t_open[i] = t + rollout.outer_dt
-                active[i] = False
-                length[i] = k + 1
-        if on_outer_step is not None:
-            on_outer_step(step, t + rollout.outer_dt)
-        if last_of_interval:
-            acc_wrench.zero_()
-            acc_policy.zero_()
-            for v in acc.values():
-                v.zero_()
-        if not any(active):
-            break
+            # state after this outer step, for success and fault checks
+            mech = np.array([w.mechanism.joint_positions()[:2] for w in run])  # (n, 2)
+            tool = np.array([w.robot.tool_pose()[0] for w in run])
+            errs = np.linalg.norm(
+                tool - np.array([w.mechanism.grip_pose()[0] for w in run]), axis=1
+            )
+            for i, w in zip(idx, run, strict=True):
+                q[i], qd[i] = w.joint_state()
+            opening, handle = mech[:, 0], mech[:, 1]
+            qi, qdi = q[idx], qd[idx]
+            max_open[idx] = np.fmax(max_open[idx], opening)  # a NaN never replaces a value
+            grasp_err[idx] = np.fmax(grasp_err[idx], errs)
+            finite = np.isfinite(qi).all(1) & np.isfinite(qdi).all(1) & np.isfinite(opening)
+            with np.errstate(invalid="ignore"):
+                code = np.select(
+                    [
+                        ~finite,
+                        (np.abs(qdi) > vel_lim).any(1),
+                        ((qi < lower) | (qi > upper)).any(1),
+                        errs > rollout.max_grasp_error,
+                    ],
+                    [FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP],
+                    FAULT_NONE,
+                )
+                opened = (code == FAULT_NONE) & (opening >= task.target)
+            k = step // opl
+            write = np.ones(len(idx), bool) if last_of_interval else (code != FAULT_NONE) | opened
+            if write.any():
+                rows = idx[write]
+                mean = (acc[rows] / ((step % opl) + 1)).numpy()
+                rec["wrench"][rows, k] = mean[:, 0:6]
+                rec["policy_wrench"][rows, k] = mean[:, 6:12]
+                rec["speed"][rows, k] = mean[:, 12]
+                rec["ang_speed"][rows, k] = mean[:, 13]
+                rec["controller"][rows, k] = mean[:, 14]
+                rec["phase_mean"][rows, k] = mean[:, 15]
+                rec["distance"][rows, k] = agent.nu[rows].numpy()
+                rec["phase"][rows, k] = s_a[rows].numpy()
+                rec["opening"][rows, k] = np.nan_to_num(
+                    opening[write], nan=0.0, posinf=0.0, neginf=0.0
+                )
+                rec["handle"][rows, k] = np.nan_to_num(
+                    handle[write], nan=0.0, posinf=0.0, neginf=0.0
+                )
+                rec["latched"][rows, k] = [worlds[i].mechanism.latched for i in rows]
+                rec["tool_pos"][rows, k] = np.nan_to_num(tool[write])
+            ended = idx[(code != FAULT_NONE) | opened]
+            fault[idx] = np.where(code != FAULT_NONE, code, fault[idx])
+            success[idx[opened]] = True
+            t_open[idx[opened]] = t + rollout.outer_dt
+            active[ended] = False
+            length[ended] = k + 1
+            if on_outer_step is not None:
+                on_outer_step(step, t + rollout.outer_dt)
+            if last_of_interval:
+                acc.zero_()
+            if not active.any():
+                break
 
+    rec = {key: torch.from_numpy(val) for key, val in rec.items()}
+    length = torch.from_numpy(length)
     # pad every per-sample signal with its last recorded value
     idx = torch.arange(T).unsqueeze(0)
     last = (length - 1).clamp_min(0)
@@ -301,10 +316,10 @@ def run_rollouts(
     return RolloutResult(
         **rec,
         length=length,
-        success=success,
-        time_to_open=t_open,
-        max_opening=max_open,
+        success=torch.from_numpy(success),
+        time_to_open=torch.from_numpy(t_open),
+        max_opening=torch.from_numpy(max_open),
         final_opening=final_open,
-        fault=fault,
-        max_grasp_error=grasp_err,
+        fault=torch.from_numpy(fault),
+        max_grasp_error=torch.from_numpy(grasp_err),
     )

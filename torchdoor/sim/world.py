@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -255,48 +256,49 @@ class World:
         self.time = 0.0
 
     # ------------------------------------------------------------------ stepping
+    def joint_state(self) -> tuple[list[float], list[float]]:
+        """Arm joint positions (7,) rad and velocities (7,) rad/s as lists (one PyBullet call)."""
+        states = pb.getJointStates(self.robot.body, self.robot.joints, physicsClientId=self.client)
+        return [s[0] for s in states], [s[1] for s in states]
+
+    def step_torque(self, tau: list[float]) -> None:
+        """Command arm torques (7,) N m for one step, update latch and springs, step once."""
+        r, c = self.robot, self.client
+        # positional arguments: PyBullet's keyword parsing costs as much as the call
+        pb.setJointMotorControlArray(
+            r.body, r.joints, pb.TORQUE_CONTROL, r._zeros, r._zeros, tau, r._zeros, r._zeros, c
+        )
+        self.mechanism.pre_step()
+        pb.stepSimulation(c)
+        self.time += self.physics.dt
+
     def inner_step(
         self,
         tau_c: np.ndarray,
         damping: np.ndarray,
         posture: tuple[np.ndarray, np.ndarray, float, float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """One inner-loop step (1)-(2): read q, qdot; apply -D qdot + tau_c + g(q); step.
+        """One inner-loop step (1)-(2) of this world alone (see :func:`step_worlds`).
 
         Args:
-            tau_c: superposed joint torque (7,) N m from the outer loop (sequence of floats).
-            damping: joint damping D (7,) N m s/rad (sequence of floats).
+            tau_c: superposed joint torque (7,) N m from the outer loop.
+            damping: joint damping D (7,) N m s/rad.
             posture: optional null-space pose keeping of (12) evaluated at this inner step,
                 ``(N^T (7, 7), q_pref (7,), stiffness, damping)``: adds
                 ``N^T (stiffness (q_pref - q) - damping qdot)`` (the numpy form of
                 :func:`torchdoor.controller.posture_torque`) with the projector held from
-                the outer loop. Posture feedback held for a whole outer period (50 ms) makes the
-                light wrist joints unstable; at the inner rate it is not.
+                the outer loop.
 
         Returns:
             ``(q, qdot)`` read at the start of the step (7,), (7,).
         """
-        # plain floats: numpy on 7-vectors costs more than the arithmetic (measured +10-25 %)
-        r, c = self.robot, self.client
-        states = pb.getJointStates(r.body, r.joints, physicsClientId=c)
-        q = [s[0] for s in states]
-        qd = [s[1] for s in states]
-        g = pb.calculateInverseDynamics(r.body, q, r._zeros, r._zeros, physicsClientId=c)
-        if posture is not None:
-            nt, q_pref, k, d = posture
-            tau_n = nt @ (k * (q_pref - np.asarray(q)) - d * np.asarray(qd))
-            tau_c = [a + b for a, b in zip(tau_c, tau_n.tolist(), strict=True)]
-        tau = [
-            min(max(-dj * v + t + gg, -lm), lm)
-            for dj, v, t, gg, lm in zip(damping, qd, tau_c, g, r.torque_limit_list, strict=True)
-        ]
-        pb.setJointMotorControlArray(
-            r.body, r.joints, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c
+        bias, gain = inner_loop_law(
+            np.asarray(tau_c, dtype=float)[None],
+            np.asarray(damping, dtype=float),
+            None if posture is None else (posture[0][None], posture[1][None], *posture[2:]),
         )
-        self.mechanism.pre_step()
-        pb.stepSimulation(physicsClientId=c)
-        self.time += self.physics.dt
-        return np.asarray(q), np.asarray(qd)
+        q, qd = step_worlds([self], 1, bias, gain)
+        return q[0], qd[0]
 
     def grasp_error(self) -> float:
         """Distance (m) between the tool and the grip point: grasp slip."""
@@ -316,4 +318,87 @@ class World:
             self.close()
 
 
-__all__ = ["GraspError", "PhysicsSettings", "World", "mechanism_base_pose"]
+def inner_loop_law(
+    tau_c: np.ndarray,
+    damping: np.ndarray,
+    posture: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The inner loop (1)-(2) with null-space pose keeping (12) as an affine law in (q, qdot).
+
+    With ``q_d = q`` the stiffness term of (1) vanishes and the commanded torque of world k is
+
+        tau_k = tau_c,k - D qdot + N_k^T (stiffness (q_pref,k - q) - damping_n qdot) + g(q)
+              = bias_k + gain_k [q; qdot] + g(q),
+
+    with ``bias_k = tau_c,k + stiffness N_k^T q_pref,k`` and
+    ``gain_k = [-stiffness N_k^T | -damping_n N_k^T - diag(D)]``: everything that is constant
+    over an outer period is folded once, so each inner step is one batched product.
+
+    Args:
+        tau_c: outer-loop joint torques (K, 7) N m, held for the outer period.
+        damping: joint damping D (7,) N m s/rad.
+        posture: ``(N^T (K, 7, 7), q_pref (K, 7) rad, stiffness N m/rad, damping N m s/rad)``
+            with the projectors held from the outer loop, or ``None``.
+
+    Returns:
+        ``bias`` (K, 7) N m and ``gain`` (K, 7, 14) (N m/rad | N m s/rad).
+    """
+    K = tau_c.shape[0]
+    gain = np.zeros((K, 7, 14))
+    gain[:, np.arange(7), 7 + np.arange(7)] = -np.asarray(damping, dtype=float)
+    bias = np.array(tau_c, dtype=float)
+    if posture is not None:
+        nt, q_pref, k, d = posture
+        bias += k * np.einsum("kij,kj->ki", nt, q_pref)
+        gain[:, :, :7] -= k * nt
+        gain[:, :, 7:] -= d * nt
+    return bias, gain
+
+
+def step_worlds(
+    worlds: Sequence[World], n_steps: int, bias: np.ndarray, gain: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n_steps`` inner steps (1)-(2) of K worlds, lock-stepped, with one batched torque law.
+
+    Each step reads every arm's state, computes ``tau = clip(bias + gain [q; qdot] + g(q))``
+    for all K at once (:func:`inner_loop_law`; ``g`` is PyBullet's inverse dynamics at zero
+    velocity and acceleration, so gravity compensation is exact; the clip is the data-sheet
+    torque limit), and steps each world. The worlds are independent clients, so stepping them
+    in turn is the same physics as stepping each alone; each row's arithmetic does not depend
+    on K, so results do not depend on how worlds are grouped.
+
+    Args:
+        worlds: K worlds.
+        n_steps: inner steps to run.
+        bias: (K, 7) N m; gain: (K, 7, 14).
+
+    Returns:
+        ``(q, qdot)`` (K, 7) read at the start of the last step.
+    """
+    limit = worlds[0].robot.torque_limits
+    zeros = worlds[0].robot._zeros
+    arms = [(w.robot.body, w.robot.joints, w.client) for w in worlds]
+    get_states, inverse_dynamics = pb.getJointStates, pb.calculateInverseDynamics
+    x = np.empty((len(worlds), 14))
+    for _ in range(n_steps):
+        rows, grav = [], []
+        for body, joints, client in arms:
+            states = get_states(body, joints, client)
+            q = [s[0] for s in states]
+            grav.append(inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
+            rows.append(q + [s[1] for s in states])
+        x = np.array(rows)
+        tau = np.clip(bias + (gain * x[:, None, :]).sum(-1) + grav, -limit, limit)
+        for w, t in zip(worlds, tau.tolist(), strict=True):
+            w.step_torque(t)
+    return x[:, :7], x[:, 7:]
+
+
+__all__ = [
+    "GraspError",
+    "PhysicsSettings",
+    "World",
+    "inner_loop_law",
+    "mechanism_base_pose",
+    "step_worlds",
+]
