@@ -5,6 +5,7 @@ learner:
   rollouts: 20          # paper: 20 roll-outs per experiment
   sigma2: 50.0          # paper: initial exploration variance 50 (taken as N^2)
   decay: 0.97           # paper: alpha
+  decay_from: start     # paper: the noise decays from the first roll-out; "found": from the first success
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
   h: 10.0               # PI^2 eliteness
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
@@ -15,6 +16,7 @@ learner:
   prior_shrink: 0.15     # until a roll-out succeeds, pull the policy 15 % back toward zero per update
   sampler_size: 10      # importance sampler length L
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
+  elitist: true         # an update replaces a policy that works only if it works too
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 50.0              # paper: Ko = 50 I  (N m per rad/s)

@@ -74,10 +74,17 @@ def summarize(
     learner: Learner, task: TaskSpec, seed: int, wall_time: float, n_workers: int
 ) -> dict[str, Any]:
     """The run's summary: success rate, roll-outs to learn per experiment, timings."""
+    from torchdoor.stats import miss_kind
+
     rtl = learner.rollouts_to_learn()
     learned = [r for r in rtl if r is not None]
     t = torch.tensor(learned, dtype=torch.float64) if learned else torch.zeros(0)
     greedy_idx, greedy = learner.greedy_success_matrix()
+    explore = (
+        torch.stack([h.success for h in learner.history])
+        if learner.history
+        else torch.zeros(0, learner.E, dtype=torch.bool)
+    )
     return {
         "task": task.name,
         "experiments": learner.E,
@@ -91,20 +98,31 @@ def summarize(
         "greedy_evaluated_after": greedy_idx,
         "greedy_success_rate": [float(v) for v in greedy.float().mean(1)] if greedy_idx else [],
         "final_greedy_success": [bool(v) for v in greedy[-1]] if greedy_idx else [],
+        "outcomes": [
+            miss_kind(r, greedy[:, e].tolist(), explore[:, e].tolist()) for e, r in enumerate(rtl)
+        ],
         "exploration_faults": int(sum(int((h.fault != 0).sum()) for h in learner.history)),
         "wall_time_s": round(wall_time, 3),
     }
 
 
 def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) -> None:
-    """``policy.pt``: learned weights of every experiment plus what replay needs."""
+    """``policy.pt``: the policy of every experiment (weights and the phase tables of (22) it
+    is replayed with, :meth:`Learner.policy_plan`) plus the sampler, task and configuration."""
+    plan = learner.policy_plan()
     _atomic_save(
         {
-            "format": "torchdoor.policy/1",
-            "weights": learner.weights.clone(),  # (E, D, M)
+            "format": "torchdoor.policy/2",
+            "weights": plan.weights,  # (E, D, M)
+            "phase_tables": {
+                "nu_table": plan.nu_table,  # (E, L, T) m
+                "s_table": plan.s_table,  # (E, L, T)
+                "terminal_cost": plan.terminal_cost,  # (E, L)
+                "valid": plan.valid,  # (E, L) bool
+            },
             "task": to_dict(task),
             "config": to_dict(config),
-            "sampler": learner.sampler.state_dict(),  # phase tables for (22)
+            "sampler": learner.sampler.state_dict(),
             "rollouts_to_learn": learner.rollouts_to_learn(),
         },
         path,

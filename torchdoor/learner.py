@@ -35,6 +35,10 @@ class LearnerConfig:
         rollouts: learning cycles per experiment (paper: 20).
         sigma2: initial exploration variance (N^2; the paper's "sigma^2 = 50 (N)").
         decay: alpha, the variance factor per roll-out (paper: 0.97).
+        decay_from: when an experiment's noise starts to decay: ``start`` (the paper: from the
+            first roll-out) or ``found`` (from the first roll-out after one of its roll-outs
+            opened the mechanism: an experiment that has found nothing keeps exploring at the
+            initial variance instead of searching ever more narrowly).
         noise: ``weights`` (one Gaussian draw per kernel and roll-out: smooth in time) or
             ``time`` (a fresh draw each learning sample, as in Algorithm 1 lines 10–11).
         h: PI² eliteness.
@@ -55,11 +59,18 @@ class LearnerConfig:
             stops. 0 = off.
         sampler_size: L, roll-outs kept by the importance sampler.
         greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
+        elitist: keep the policy that works. Once an experiment's greedy roll-out has
+            succeeded, that policy (its weights and the phase tables it was evaluated with) is
+            its incumbent: an updated policy replaces it only if its own greedy roll-out
+            succeeds too; otherwise the update is undone (the roll-outs stay in the sampler)
+            and the incumbent is evaluated again in its place. ``False`` = the paper's plain
+            PI², where an update can lose a policy that worked.
     """
 
     rollouts: int = 20
     sigma2: float = 50.0
     decay: float = 0.97
+    decay_from: Literal["start", "found"] = "start"
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
@@ -70,6 +81,7 @@ class LearnerConfig:
     prior_shrink: float = 0.15
     sampler_size: int = 10
     greedy_every: int = 1
+    elitist: bool = True
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -170,37 +182,72 @@ class Learner:
         )
         self.generator = torch.Generator().manual_seed(seed)
         self.rollout_index = 0
+        # the incumbent greedy policy of each experiment (``LearnerConfig.elitist``)
+        self.incumbent = self._greedy_plan()
+        self.has_incumbent = torch.zeros(self.E, dtype=torch.bool)
+        # roll-out index at which each experiment first stored a success (-1: not yet)
+        self.found_at = torch.full((self.E,), -1, dtype=torch.long)
         self.history: list[CycleRecord] = []
 
     # ------------------------------------------------------------------ planning
     def sigma2(self, index: int | None = None) -> float:
+        """Exploration variance of the next roll-out (N^2), averaged over the experiments."""
+        return float(self.experiment_sigma2(index).mean())
+
+    def experiment_sigma2(self, index: int | None = None) -> Tensor:
+        """Exploration variance of each experiment's next roll-out (E,) N^2."""
         if self.cfg.learner.sigma2 == 0:
-            return 0.0
-        return float(self.noise.variance(self.rollout_index if index is None else index))
+            return torch.zeros(self.E)
+        i = self.rollout_index if index is None else index
+        if self.cfg.learner.decay_from == "start":
+            return torch.full((self.E,), float(self.noise.variance(i)))
+        since = torch.where(self.found_at >= 0, i - self.found_at, 0).clamp_min(0)
+        return self.noise.variance(since).float()
 
     def plan(self, greedy: bool = False) -> RolloutPlan:
         """The next roll-out's plan: current weights, fresh noise (unless greedy), phase tables."""
         E, D, M, T = self.E, self.D, self.M, self.T
-        std = math.sqrt(self.sigma2())
+        if self.cfg.learner.decay_from == "start":  # one variance for all: a scalar (as before)
+            std: float | Tensor = math.sqrt(self.sigma2())
+        else:
+            std = self.experiment_sigma2().sqrt().view(E, 1, 1)
         wn = torch.zeros(E, D, M)
         tn = torch.zeros(E, D, T)
-        if not greedy and std > 0:
+        if not greedy and self.cfg.learner.sigma2 > 0:
             if self.cfg.learner.noise == "weights":
                 wn = std * torch.randn(E, D, M, generator=self.generator)
             else:
                 tn = std * torch.randn(E, D, T, generator=self.generator)
+        return dataclasses.replace(
+            self._greedy_plan(), time_noise=tn, weight_noise=wn, greedy=greedy
+        )
+
+    def _greedy_plan(self) -> RolloutPlan:
+        """The current weights with the sampler's phase tables, no noise (a fresh copy)."""
+        E, D, M, T = self.E, self.D, self.M, self.T
         s = self.sampler
         return RolloutPlan(
             weights=self.weights.clone(),
-            time_noise=tn,
-            weight_noise=wn,
+            time_noise=torch.zeros(E, D, T),
+            weight_noise=torch.zeros(E, D, M),
             nu_table=s.extras["distance"].clone(),
             s_table=s.extras["phase"].clone(),
             terminal_cost=torch.where(s.valid, s.terminal_cost, torch.ones_like(s.terminal_cost)),
             valid=s.valid.clone(),
-            greedy=greedy,
+            greedy=True,
             rollout_index=self.rollout_index,
         )
+
+    def policy_plan(self) -> RolloutPlan:
+        """The greedy plan of the policy each experiment would hand out now.
+
+        Its incumbent (weights and the phase tables it succeeded with) where it has one
+        (``elitist``), else the current weights with the current phase tables.
+        """
+        current = self._greedy_plan()
+        if not self.cfg.learner.elitist:
+            return current
+        return _select_plan(self.has_incumbent, self.incumbent, current)
 
     # ------------------------------------------------------------------ costs
     def costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
@@ -251,13 +298,16 @@ class Learner:
             extras={"distance": r.distance, "phase": self._phase_table(r)},
         )
         new = self.pi2.update(self.sampler, self.features)
+        c_fail = self.cfg.costs.failure_offset(
+            self.cfg.rollout.episode_length,
+            self.cfg.controller.v_d,
+            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
+        )
+        found = (self.sampler.valid & (self.sampler.terminal_cost < c_fail)).any(-1)
+        self.found_at = torch.where(
+            (self.found_at < 0) & found, self.rollout_index + 1, self.found_at
+        )
         if self.cfg.learner.prior_shrink > 0:
-            c_fail = self.cfg.costs.failure_offset(
-                self.cfg.rollout.episode_length,
-                self.cfg.controller.v_d,
-                math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
-            )
-            found = (self.sampler.valid & (self.sampler.terminal_cost < c_fail)).any(-1)
             keep = torch.where(found, 1.0, 1.0 - self.cfg.learner.prior_shrink)
             new = new * keep.view(-1, 1, 1)
         has = self.sampler.valid.any(-1)
@@ -285,7 +335,10 @@ class Learner:
         explore = sim.run(plan)
         rec = self.learn_from(explore, plan)
         if self.rollout_index % self.cfg.learner.greedy_every == 0:
-            g = sim.run(self.plan(greedy=True))
+            candidate = self.plan(greedy=True)
+            g = sim.run(candidate)
+            if self.cfg.learner.elitist:
+                g = self._accept_or_keep(sim, candidate, g)
             step, terminal = self.costs(g)
             rec.greedy = {
                 "success": g.success & (g.fault == FAULT_NONE),
@@ -298,6 +351,36 @@ class Learner:
         if callback is not None:
             callback(rec)
         return rec
+
+    def _accept_or_keep(
+        self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
+    ) -> RolloutResult:
+        """Elitist acceptance: a candidate whose greedy roll-out succeeded becomes the incumbent;
+        where it failed and an incumbent exists, the update is undone and the incumbent is
+        evaluated again (one more roll-out of every world, only in cycles where that happens).
+        Returns the greedy result of the policy each experiment keeps."""
+        ok = g.success & (g.fault == FAULT_NONE)
+        reject = self.has_incumbent & ~ok
+        self.incumbent = _select_plan(ok, candidate, self.incumbent)
+        self.has_incumbent = self.has_incumbent | ok
+        if not bool(reject.any()):
+            return g
+        self.weights = torch.where(reject.view(-1, 1, 1), self.incumbent.weights, self.weights)
+        again = sim.run(self.incumbent)
+        # an incumbent that no longer succeeds (it should: the simulation is deterministic) is
+        # dropped rather than kept on trust
+        lost = reject & ~(again.success & (again.fault == FAULT_NONE))
+        self.has_incumbent = self.has_incumbent & ~lost
+        return RolloutResult(
+            **{
+                f: torch.where(
+                    reject.view(-1, *([1] * (getattr(g, f).ndim - 1))),
+                    getattr(again, f),
+                    getattr(g, f),
+                )
+                for f in RolloutResult.__dataclass_fields__
+            }
+        )
 
     # ------------------------------------------------------------------ results
     def greedy_success_matrix(self) -> tuple[list[int], Tensor]:
@@ -330,6 +413,9 @@ class Learner:
             "generator": self.generator.get_state(),
             "rollout_index": self.rollout_index,
             "history": [dataclasses.asdict(h) for h in self.history],
+            "incumbent": dataclasses.asdict(self.incumbent),
+            "has_incumbent": self.has_incumbent.clone(),
+            "found_at": self.found_at.clone(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -338,3 +424,26 @@ class Learner:
         self.generator.set_state(state["generator"])
         self.rollout_index = int(state["rollout_index"])
         self.history = [CycleRecord(**h) for h in state["history"]]
+        if "incumbent" in state:
+            self.incumbent = RolloutPlan(**state["incumbent"])
+            self.has_incumbent = state["has_incumbent"].clone()
+            self.found_at = state["found_at"].clone()
+
+
+def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
+    """Per world: plan ``a`` where ``mask`` (K,) is true, else ``b`` (greedy, no noise)."""
+
+    def pick(x: Tensor, y: Tensor) -> Tensor:
+        return torch.where(mask.view(-1, *([1] * (x.ndim - 1))), x, y)
+
+    return RolloutPlan(
+        weights=pick(a.weights, b.weights),
+        time_noise=pick(a.time_noise, b.time_noise),
+        weight_noise=pick(a.weight_noise, b.weight_noise),
+        nu_table=pick(a.nu_table, b.nu_table),
+        s_table=pick(a.s_table, b.s_table),
+        terminal_cost=pick(a.terminal_cost, b.terminal_cost),
+        valid=pick(a.valid, b.valid),
+        greedy=True,
+        rollout_index=b.rollout_index,
+    )

@@ -41,29 +41,34 @@ def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
 
 
 def greedy_plan(data: dict, config: Config, experiment: int) -> RolloutPlan:
-    """The greedy plan of one experiment: its weights and its sampler's phase tables."""
+    """The greedy plan of one experiment: its policy weights and the phase tables it uses."""
     w = data["weights"]
     E, D, M = w.shape
     if not 0 <= experiment < E:
         raise ConfigError(f"must be in 0..{E - 1}", source="--experiment")
-    s = data["sampler"]
     T = config.rollout.n_learn
-    sampler = ImportanceSampler(
-        E, config.learner.sampler_size, D, M, T, extras={"distance": (T,), "phase": (T,)}
-    )
-    sampler.load_state_dict(s)
     e = slice(experiment, experiment + 1)
-    valid = sampler.valid[e]
+    if "phase_tables" in data:  # policy/2: the tables the policy was evaluated with
+        tables = {k: v[e].clone() for k, v in data["phase_tables"].items()}
+    else:  # policy/1: the sampler's tables
+        sampler = ImportanceSampler(
+            E, config.learner.sampler_size, D, M, T, extras={"distance": (T,), "phase": (T,)}
+        )
+        sampler.load_state_dict(data["sampler"])
+        valid = sampler.valid[e]
+        tables = {
+            "nu_table": sampler.extras["distance"][e].clone(),
+            "s_table": sampler.extras["phase"][e].clone(),
+            "terminal_cost": torch.where(
+                valid, sampler.terminal_cost[e], torch.ones_like(valid, dtype=torch.float32)
+            ),
+            "valid": valid.clone(),
+        }
     return RolloutPlan(
         weights=w[e].clone(),
         time_noise=torch.zeros(1, D, T),
         weight_noise=torch.zeros(1, D, M),
-        nu_table=sampler.extras["distance"][e].clone(),
-        s_table=sampler.extras["phase"][e].clone(),
-        terminal_cost=torch.where(
-            valid, sampler.terminal_cost[e], torch.ones_like(valid, dtype=torch.float32)
-        ),
-        valid=valid.clone(),
+        **tables,
         greedy=True,
     )
 

@@ -1,0 +1,194 @@
+"""The paper's protocol over seeds: learned k / n, roll-outs to learn, misses by kind, per task.
+
+Runs every task (names of ``configs/tasks``, YAML files, or folders of them) at every seed with
+E experiments x R roll-outs through :func:`torchdoor.learn.run` (no TensorBoard), keeps one JSON
+record per (task, seed) in ``--out`` (a rerun skips finished ones), and prints per task:
+
+* learned k / n with its 95 % Wilson interval ("learned" = the greedy policy succeeds after some
+  roll-out and in every greedy evaluation after it, the README's "roll-outs to learn");
+* mean roll-outs to learn with a 95 % t-interval, and the 90th percentile, where an experiment
+  that never learned counts as R + 1 in the percentile;
+* misses by kind: ``never opened`` (no roll-out, exploring or greedy, reached the target),
+  ``opened, not learned`` (exploration succeeded, greedy never did), ``learned, lost`` (greedy
+  succeeded at some point but not to the end);
+* wall time per (task, seed).
+
+    python benchmarks/protocol.py --tasks door cabinet_door --seeds 0 1 2 3 4 --out /tmp/p
+    python benchmarks/protocol.py --tasks configs/tasks/variants --seeds 0 1 -e 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, mid - half), min(1.0, mid + half))
+
+
+def t_interval(xs: list[float]) -> tuple[float, float]:
+    """95 % t-interval of the mean (normal quantile past 30 samples)."""
+    if len(xs) < 2:
+        return (float("nan"), float("nan"))
+    t = {2: 12.71, 3: 4.30, 4: 3.18, 5: 2.78, 6: 2.57, 8: 2.36, 10: 2.26, 15: 2.14, 20: 2.09}
+    n = len(xs)
+    q = 1.96 if n > 30 else t[max(k for k in t if k <= n)]
+    m, s = statistics.fmean(xs), statistics.stdev(xs)
+    return (m - q * s / math.sqrt(n), m + q * s / math.sqrt(n))
+
+
+def percentile(xs: list[float], p: float) -> float:
+    ys = sorted(xs)
+    k = (len(ys) - 1) * p
+    lo, hi = math.floor(k), math.ceil(k)
+    return ys[lo] + (ys[hi] - ys[lo]) * (k - lo)
+
+
+def classify(learner: Any) -> list[str]:
+    """Per experiment: ``learned``, ``never opened``, ``opened, not learned``, ``learned, lost``."""
+    import torch
+
+    rtl = learner.rollouts_to_learn()
+    _, greedy = learner.greedy_success_matrix()
+    explore = torch.stack([h.success for h in learner.history])  # (R, E)
+    out = []
+    for e, r in enumerate(rtl):
+        if r is not None:
+            out.append("learned")
+        elif bool(greedy[:, e].any()):
+            out.append("learned, lost")
+        elif bool(explore[:, e].any()):
+            out.append("opened, not learned")
+        else:
+            out.append("never opened")
+    return out
+
+
+def run_one(task_arg: str, seed: int, args: argparse.Namespace, out: Path) -> dict[str, Any]:
+    import tempfile
+
+    from torchdoor.learn import DEFAULT_CONFIG, load_config, run
+    from torchdoor.sim.task import load_task
+
+    task = load_task(task_arg)
+    path = out / f"{task.name}-s{seed}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    config = load_config(
+        args.config or DEFAULT_CONFIG, [*args.set, f"learner.rollouts={args.rollouts}"]
+    )
+    t0 = time.monotonic()
+    with tempfile.TemporaryDirectory() as tmp:
+        res = run(
+            task,
+            config,
+            args.experiments,
+            args.workers,
+            seed,
+            Path(tmp),
+            progress=False,
+            tensorboard=False,
+        )
+    kinds = classify(res.learner)
+    h = res.learner.history
+    record = {
+        "task": task.name,
+        "seed": seed,
+        "rollouts_to_learn": res.learner.rollouts_to_learn(),
+        "kinds": kinds,
+        "explore_success_rate": [float(r.success.float().mean()) for r in h],
+        # (R, E) per roll-out and experiment, for diagnosis
+        "explore_success": [r.success.int().tolist() for r in h],
+        "explore_opening": [[round(float(x), 4) for x in r.opening] for r in h],
+        "greedy_success": [
+            r.greedy["success"].int().tolist() if r.greedy is not None else None for r in h
+        ],
+        "explore_faults": int(sum(int((r.fault != 0).sum()) for r in h)),
+        "wall_time_s": time.monotonic() - t0,
+    }
+    path.write_text(json.dumps(record))
+    return record
+
+
+def expand(tasks: list[str]) -> list[str]:
+    out: list[str] = []
+    for t in tasks:
+        p = Path(t)
+        out += sorted(str(f) for f in p.glob("*.yaml")) if p.is_dir() else [t]
+    return out
+
+
+def table(records: list[dict[str, Any]], R: int) -> str:
+    by_task: dict[str, list[dict[str, Any]]] = {}
+    for r in records:
+        by_task.setdefault(r["task"], []).append(r)
+    lines = [
+        "| task | learned | 95 % CI | roll-outs to learn (95 % CI) | p90 | never opened | "
+        "opened, not learned | learned, lost | faults | time |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, rs in by_task.items():
+        rtl = [x for r in rs for x in r["rollouts_to_learn"]]
+        kinds = [k for r in rs for k in r["kinds"]]
+        learned = [x for x in rtl if x is not None]
+        n, k = len(rtl), len(learned)
+        lo, hi = wilson(k, n)
+        m = statistics.fmean(learned) if learned else float("nan")
+        mlo, mhi = t_interval([float(x) for x in learned])
+        p90 = percentile([float(x) if x is not None else R + 1.0 for x in rtl], 0.9)
+        p90s = f"{p90:.0f}" if p90 <= R else f">{R}"
+        wall = sum(r["wall_time_s"] for r in rs)
+        faults = sum(r["explore_faults"] for r in rs)
+        lines.append(
+            f"| {name} | {k}/{n} | {100 * lo:.0f}–{100 * hi:.0f} % | {m:.2f} ({mlo:.2f}–{mhi:.2f})"
+            f" | {p90s} | {kinds.count('never opened')} | {kinds.count('opened, not learned')} | "
+            f"{kinds.count('learned, lost')} | {faults} | {wall:.0f} s |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument(
+        "--tasks", nargs="+", default=["door", "sliding_door", "cabinet_door", "drawer", "flap"]
+    )
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    ap.add_argument("-e", "--experiments", type=int, default=20)
+    ap.add_argument("-r", "--rollouts", type=int, default=20)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--config", type=Path, default=None)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--out", type=Path, required=True, help="folder of per-(task, seed) records")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    records = []
+    for task in expand(args.tasks):
+        for seed in args.seeds:
+            rec = run_one(task, seed, args, args.out)
+            print(
+                f"{rec['task']} s{seed}: {sum(x is not None for x in rec['rollouts_to_learn'])}"
+                f"/{len(rec['kinds'])} learned, {rec['wall_time_s']:.0f} s",
+                flush=True,
+            )
+            records.append(rec)
+    print(f"\nseeds {args.seeds}, {args.experiments} x {args.rollouts}, settings {args.set}\n")
+    print(table(records, args.rollouts))
+    print(f"\ntotal wall time {time.monotonic() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

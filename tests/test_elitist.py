@@ -1,0 +1,120 @@
+"""Elitist acceptance (``learner.elitist``): a policy that works is never lost to an update.
+
+A scripted simulator stands in for PyBullet: a greedy roll-out succeeds exactly when the plan's
+weights lie in a chosen set, and exploration roll-outs return fixed costs, so every decision of
+the learner can be checked by hand.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from torchdoor.agent import RolloutPlan
+from torchdoor.learn import load_config
+from torchdoor.learner import Learner
+from torchdoor.sim.rollout import RolloutResult
+
+
+def _result(plan: RolloutPlan, success: torch.Tensor, T: int) -> RolloutResult:
+    E = plan.n_worlds
+    z = torch.zeros(E, T)
+    return RolloutResult(
+        wrench=torch.zeros(E, T, 6),
+        policy_wrench=torch.zeros(E, T, 6),
+        speed=z,
+        ang_speed=z,
+        distance=torch.cumsum(torch.full((E, T), 0.01), -1),
+        phase=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
+        phase_mean=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
+        controller=z,
+        opening=z,
+        handle=z,
+        latched=torch.ones(E, T, dtype=torch.bool),
+        tool_pos=torch.zeros(E, T, 3),
+        length=torch.full((E,), T),
+        success=success,
+        time_to_open=torch.where(success, 2.0, 6.0),
+        max_opening=torch.where(success, 0.3, 0.0),
+        final_opening=torch.where(success, 0.3, 0.0),
+        fault=torch.zeros(E, dtype=torch.long),
+        max_grasp_error=torch.zeros(E),
+    )
+
+
+class ScriptedSim:
+    """Greedy succeeds for any weights (``only=None``) or only for exactly ``only`` (E, D, M);
+    exploration never succeeds."""
+
+    def __init__(self, T: int) -> None:
+        self.T = T
+        self.only: torch.Tensor | None = None
+        self.greedy_plans: list[RolloutPlan] = []
+
+    def run(self, plan: RolloutPlan) -> RolloutResult:
+        if plan.greedy:
+            self.greedy_plans.append(plan)
+            ok = torch.ones(plan.n_worlds, dtype=torch.bool)
+            if self.only is not None:
+                ok = (plan.weights == self.only).flatten(1).all(1)
+            return _result(plan, ok, self.T)
+        return _result(plan, torch.zeros(plan.n_worlds, dtype=torch.bool), self.T)
+
+
+def _learner(elitist: bool) -> Learner:
+    cfg = load_config(overrides=[f"learner.elitist={str(elitist).lower()}", "learner.sigma2=50"])
+    return Learner(cfg, 0.3, n_experiments=3, seed=0)
+
+
+def test_an_update_that_breaks_a_working_policy_is_undone() -> None:
+    learner = _learner(elitist=True)
+    T = learner.T
+    sim = ScriptedSim(T)  # everything succeeds: the first policy is the incumbent
+    learner.cycle(sim)
+    assert learner.has_incumbent.all()
+    kept = learner.weights.clone()
+    kept_plan = learner.policy_plan()
+    sim.only = kept  # from now on only the incumbent succeeds: every update "breaks" it
+    for _ in range(3):
+        sim.greedy_plans.clear()
+        rec = learner.cycle(sim)
+        # the candidate was evaluated, failed where it moved, and the incumbent ran again
+        assert len(sim.greedy_plans) == 2
+        assert torch.equal(sim.greedy_plans[1].weights, kept)
+        assert torch.equal(learner.weights, kept)
+        assert rec.greedy["success"].all()
+    assert learner.rollouts_to_learn() == [1, 1, 1]
+    for field in ("weights", "nu_table", "s_table", "terminal_cost", "valid"):
+        assert torch.equal(getattr(learner.policy_plan(), field), getattr(kept_plan, field))
+
+
+def test_a_working_update_replaces_the_incumbent() -> None:
+    learner = _learner(elitist=True)
+    sim = ScriptedSim(learner.T)
+    learner.cycle(sim)
+    first = learner.weights.clone()
+    rec = learner.cycle(sim)  # the update works too: it becomes the incumbent, nothing reruns
+    assert rec.greedy["success"].all()
+    assert not torch.equal(learner.weights, first)
+    assert torch.equal(learner.policy_plan().weights, learner.weights)
+
+
+def test_without_elitism_an_update_can_lose_the_policy() -> None:
+    learner = _learner(elitist=False)
+    sim = ScriptedSim(learner.T)
+    learner.cycle(sim)
+    sim.only = learner.weights.clone()
+    sim.greedy_plans.clear()
+    rec = learner.cycle(sim)
+    assert len(sim.greedy_plans) == 1  # no second evaluation
+    assert not rec.greedy["success"].any()  # the update moved every policy: all lost
+    assert learner.rollouts_to_learn() == [None, None, None]
+
+
+def test_incumbent_survives_a_checkpoint() -> None:
+    a = _learner(elitist=True)
+    sim = ScriptedSim(a.T)
+    a.cycle(sim)
+    b = _learner(elitist=True)
+    b.load_state_dict(a.state_dict())
+    assert torch.equal(b.has_incumbent, a.has_incumbent)
+    assert torch.equal(b.policy_plan().weights, a.policy_plan().weights)
