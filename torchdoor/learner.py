@@ -371,16 +371,7 @@ class Learner:
         # dropped rather than kept on trust
         lost = reject & ~(again.success & (again.fault == FAULT_NONE))
         self.has_incumbent = self.has_incumbent & ~lost
-        return RolloutResult(
-            **{
-                f: torch.where(
-                    reject.view(-1, *([1] * (getattr(g, f).ndim - 1))),
-                    getattr(again, f),
-                    getattr(g, f),
-                )
-                for f in RolloutResult.__dataclass_fields__
-            }
-        )
+        return _select_result(reject, again, g)
 
     # ------------------------------------------------------------------ results
     def greedy_success_matrix(self) -> tuple[list[int], Tensor]:
@@ -446,4 +437,16 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
         valid=pick(a.valid, b.valid),
         greedy=True,
         rollout_index=b.rollout_index,
+    )
+
+
+def _select_result(mask: Tensor, a: RolloutResult, b: RolloutResult) -> RolloutResult:
+    """Per world: result ``a`` where ``mask`` (K,) is true, else ``b``."""
+    return RolloutResult(
+        **{
+            f: torch.where(
+                mask.view(-1, *([1] * (getattr(a, f).ndim - 1))), getattr(a, f), getattr(b, f)
+            )
+            for f in RolloutResult.__dataclass_fields__
+        }
     )
