@@ -1,6 +1,6 @@
-"""Every task file of ``configs/tasks``: loads, is grasped, holds while latched, opens once the
-handle has moved past its threshold, and opens with the Niemeyer–Slotine controller alone once
-free (paper Sec. II and IV).
+"""Every task file of ``configs/tasks`` and of the variant suite ``configs/tasks/variants``:
+loads, is grasped, holds while latched, opens once the handle has moved past its threshold, and
+opens with the Niemeyer–Slotine controller alone once free (paper Sec. II and IV).
 
 The simulations are deterministic (PyBullet ``DIRECT``, no random numbers) and short: each test
 simulates at most a few seconds with the inner loop at 2 ms. Forces are applied at the grip point
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -25,7 +26,12 @@ from torchdoor.paths import TASKS_DIR
 from torchdoor.sim.task import TaskSpec, builtin_tasks, load_task
 from torchdoor.sim.world import World
 
-TASKS = sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
+VARIANTS_DIR = TASKS_DIR / "variants"  # test suite of other mechanisms (docs/task_schema.md)
+VARIANTS = sorted(VARIANTS_DIR.glob("*.yaml"))
+# shipped tasks by name; variants by path (load_task takes both), with ids like variants/door_push
+TASKS = sorted(p.stem for p in TASKS_DIR.glob("*.yaml")) + [
+    pytest.param(str(p), id=f"variants/{p.stem}") for p in VARIANTS
+]
 PAPER_TASKS = {"door", "sliding_door", "cabinet_door", "drawer", "flap"}
 
 DAMPING = np.array([2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.2])  # inner-loop D (N m s/rad)
@@ -183,11 +189,18 @@ def test_the_papers_five_tasks_are_shipped() -> None:
     assert set(builtin_tasks()) >= PAPER_TASKS
 
 
+def test_variants_are_named_apart_from_shipped_tasks() -> None:
+    """``load_task`` names a variant by its file stem, which must not be a shipped task's name."""
+    stems = [p.stem for p in VARIANTS]
+    assert len(stems) >= 14
+    assert not set(stems) & set(builtin_tasks())
+
+
 @pytest.mark.parametrize("name", TASKS)
 def test_task_loads_and_validates(name: str) -> None:
     task = load_task(name)
     assert isinstance(task, TaskSpec)
-    assert task.name == name
+    assert task.name == Path(name).stem  # a variant is given by path and named by its stem
     assert task.description
     assert 0 < task.target <= task.opening.upper
     assert 0 < task.latch.threshold < task.handle.upper
