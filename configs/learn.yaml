@@ -14,6 +14,7 @@ learner:
   ridge: 1.0
   cost_resolution: 0.0   # smallest decisive cost spread for PI^2 (0 = scale-free); 1-10 did not help
   prior_shrink: 0.15     # until a roll-out succeeds, pull the policy 15 % back toward zero per update
+  phase_weights: cost   # weights of stored roll-outs in (22): "cost" = 1/c_t (paper), "pi2" = their PI² probabilities
   sampler_size: 10      # importance sampler length L
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
   elitist: true         # an update replaces a policy that works only if it works too

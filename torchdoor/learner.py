@@ -22,7 +22,7 @@ from torchdoor.agent import PolicyConfig, RolloutPlan
 from torchdoor.config import require
 from torchdoor.controller import ControllerConfig
 from torchdoor.costs import CostConfig, rollout_costs
-from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule
+from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule, episodic_weights
 from torchdoor.sim.rollout import FAULT_NONE, RolloutConfig, RolloutResult
 from torchdoor.sim.world import PhysicsSettings
 
@@ -57,6 +57,11 @@ class LearnerConfig:
             weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
             profile), so a policy that found nothing does not random-walk into pushing against
             stops. 0 = off.
+        phase_weights: how the stored roll-outs are weighted in the auxiliary phase (22):
+            ``cost`` — by ``1 / c_t``, the paper; ``pi2`` — by their PI² (episodic)
+            probabilities ``exp(-h (J - min J) / (max J - min J))``, the same eliteness that
+            makes the policy: the phase then follows the roll-outs the policy is made of, where
+            ``1 / c_t`` lets many similar failures outweigh the one success.
         sampler_size: L, roll-outs kept by the importance sampler.
         greedy_every: greedy evaluation after every n-th roll-out (paper: 5; 1 = every one).
         elitist: keep the policy that works. Once an experiment's greedy roll-out has
@@ -79,6 +84,7 @@ class LearnerConfig:
     ridge: float = 1.0
     cost_resolution: float = 0.0
     prior_shrink: float = 0.15
+    phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
     greedy_every: int = 1
     elitist: bool = True
@@ -232,11 +238,20 @@ class Learner:
             weight_noise=torch.zeros(E, D, M),
             nu_table=s.extras["distance"].clone(),
             s_table=s.extras["phase"].clone(),
-            terminal_cost=torch.where(s.valid, s.terminal_cost, torch.ones_like(s.terminal_cost)),
+            terminal_cost=self._phase_costs(),
             valid=s.valid.clone(),
             greedy=True,
             rollout_index=self.rollout_index,
         )
+
+    def _phase_costs(self) -> Tensor:
+        """The ``c_t`` (E, L) of eq. (22) for the plan: weights ``1 / c_t`` (1 where invalid)."""
+        s = self.sampler
+        if self.cfg.learner.phase_weights == "cost":
+            return torch.where(s.valid, s.terminal_cost, torch.ones_like(s.terminal_cost))
+        p = episodic_weights(s.total_cost, s.valid, self.cfg.learner.h)  # (E, L), max exp(0)
+        p_max = p.amax(-1, keepdim=True).clamp_min(1e-30)
+        return torch.where(s.valid, p_max / p.clamp_min(1e-30), torch.ones_like(p))
 
     def policy_plan(self) -> RolloutPlan:
         """The greedy plan of the policy each experiment would hand out now.
