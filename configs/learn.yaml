@@ -5,7 +5,7 @@ learner:
   rollouts: 20          # paper: 20 roll-outs per experiment
   sigma2: 50.0          # paper: initial exploration variance 50 (taken as N^2)
   decay: 0.97           # paper: alpha
-  decay_from: start     # paper: the noise decays from the first roll-out; "found": from the first success
+  decay_from: found     # the noise decays from an experiment's first success on; "start" = the paper
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
   h: 10.0               # PI^2 eliteness
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
@@ -41,7 +41,7 @@ policy:
   width_factor: 1.0
   scale_by_phase: false # eq. (15) multiplies by s, the fit (21) does not
   gamma: 0.1            # weight of angular distance in nu (22), m/rad
-  max_phase_lag: 2.0    # the phase advances at least at 1/2 and at most at 2x the canonical rate
+  max_phase_lag: 1.25   # the phase advances at least at 0.8x and at most at 2x the canonical rate
   max_phase_lead: 2.0
   time_speed: 0.01      # distance credited per second (m/s) so nu always grows
   phase_alignment: true # distance-based auxiliary phase (22)

@@ -59,7 +59,7 @@ class PolicyConfig:
     scale_by_phase: bool = False
     gamma: float = 0.1
     time_speed: float = 0.01
-    max_phase_lag: float = 2.0
+    max_phase_lag: float = 1.25
     max_phase_lead: float = 2.0
     phase_alignment: bool = True
     blend: Literal["switch", "add"] = "add"

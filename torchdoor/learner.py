@@ -75,7 +75,7 @@ class LearnerConfig:
     rollouts: int = 20
     sigma2: float = 50.0
     decay: float = 0.97
-    decay_from: Literal["start", "found"] = "start"
+    decay_from: Literal["start", "found"] = "found"
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
