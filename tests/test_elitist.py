@@ -7,6 +7,7 @@ the learner can be checked by hand.
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from torchdoor.agent import RolloutPlan
@@ -118,3 +119,33 @@ def test_incumbent_survives_a_checkpoint() -> None:
     b.load_state_dict(a.state_dict())
     assert torch.equal(b.has_incumbent, a.has_incumbent)
     assert torch.equal(b.policy_plan().weights, a.policy_plan().weights)
+
+
+def test_noise_decays_from_each_experiments_first_success() -> None:
+    """``decay_from: found``: sigma^2 stays at its initial value until an experiment stores a
+    success, then decays by ``decay`` per roll-out from there; ``start`` decays for all alike."""
+    cfg = load_config(overrides=["learner.decay_from=found", "learner.sigma2=50"])
+    learner = Learner(cfg, 0.3, n_experiments=2, seed=0)
+    sim = ScriptedSim(learner.T)
+    for _ in range(3):
+        learner.cycle(sim)  # nothing opens: no decay
+    assert learner.experiment_sigma2().tolist() == [50.0, 50.0]
+
+    class OneOpens(ScriptedSim):
+        def run(self, plan: RolloutPlan) -> RolloutResult:
+            out = super().run(plan)
+            if not plan.greedy:
+                out.success = torch.tensor([True, False])
+            return out
+
+    learner.cycle(OneOpens(learner.T))  # roll-out 4: experiment 0 opens it
+    assert learner.found_at.tolist() == [4, -1]
+    assert learner.experiment_sigma2().tolist() == [50.0, 50.0]  # roll-out 5 explores afresh
+    learner.cycle(sim)
+    learner.cycle(sim)
+    sig = learner.experiment_sigma2()
+    assert sig[0].item() == pytest.approx(50.0 * 0.97**2)
+    assert sig[1].item() == 50.0
+    plain = Learner(load_config(overrides=["learner.decay_from=start"]), 0.3, 2, seed=0)
+    plain.rollout_index = 6
+    assert plain.experiment_sigma2().tolist() == pytest.approx([50.0 * 0.97**6] * 2)

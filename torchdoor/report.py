@@ -125,6 +125,8 @@ def learned_fraction_figure(summaries: dict[str, list[dict[str, Any]]], R: int, 
         frac = [sum(r is not None and r <= i for r in rtl) / len(rtl) for i in x]
         ax.step(x, frac, where="post", label=f"{Path(name).stem} (n={len(rtl)})")
     for v, label in ((6, "paper ~6"), (10, "paper drawer ~10")):
+        if v > R:
+            continue
         ax.axvline(v, color="grey", ls=":", lw=1)
         ax.text(v + 0.1, 0.02, label, color="grey", fontsize=7, rotation=90)
     ax.set_xlabel("roll-outs")
