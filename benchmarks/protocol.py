@@ -1,4 +1,5 @@
-"""The paper's protocol over seeds: learned k / n, roll-outs to learn, misses by kind, per task.
+"""The paper's protocol over seeds without TensorBoard or run folders (the numbers of
+``torchdoor.report``, faster): learned k / n, roll-outs to learn, misses by kind, per task.
 
 Runs every task (names of ``configs/tasks``, YAML files, or folders of them) at every seed with
 E experiments x R roll-outs through :func:`torchdoor.learn.run` (no TensorBoard), keeps one JSON
@@ -21,60 +22,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import statistics
 import time
 from pathlib import Path
 from typing import Any
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k / n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
-
-
-def t_interval(xs: list[float]) -> tuple[float, float]:
-    """95 % t-interval of the mean (normal quantile past 30 samples)."""
-    if len(xs) < 2:
-        return (float("nan"), float("nan"))
-    t = {2: 12.71, 3: 4.30, 4: 3.18, 5: 2.78, 6: 2.57, 8: 2.36, 10: 2.26, 15: 2.14, 20: 2.09}
-    n = len(xs)
-    q = 1.96 if n > 30 else t[max(k for k in t if k <= n)]
-    m, s = statistics.fmean(xs), statistics.stdev(xs)
-    return (m - q * s / math.sqrt(n), m + q * s / math.sqrt(n))
-
-
-def percentile(xs: list[float], p: float) -> float:
-    ys = sorted(xs)
-    k = (len(ys) - 1) * p
-    lo, hi = math.floor(k), math.ceil(k)
-    return ys[lo] + (ys[hi] - ys[lo]) * (k - lo)
-
-
 def classify(learner: Any) -> list[str]:
-    """Per experiment: ``learned``, ``never opened``, ``opened, not learned``, ``learned, lost``."""
+    """Per experiment: ``learned`` or its miss kind (:func:`torchdoor.stats.miss_kind`)."""
     import torch
 
-    rtl = learner.rollouts_to_learn()
+    from torchdoor.stats import miss_kind
+
     _, greedy = learner.greedy_success_matrix()
     explore = torch.stack([h.success for h in learner.history])  # (R, E)
-    out = []
-    for e, r in enumerate(rtl):
-        if r is not None:
-            out.append("learned")
-        elif bool(greedy[:, e].any()):
-            out.append("learned, lost")
-        elif bool(explore[:, e].any()):
-            out.append("opened, not learned")
-        else:
-            out.append("never opened")
-    return out
+    return [
+        miss_kind(r, greedy[:, e].tolist(), explore[:, e].tolist())
+        for e, r in enumerate(learner.rollouts_to_learn())
+    ]
 
 
 def run_one(task_arg: str, seed: int, args: argparse.Namespace, out: Path) -> dict[str, Any]:
@@ -132,6 +97,8 @@ def expand(tasks: list[str]) -> list[str]:
 
 
 def table(records: list[dict[str, Any]], R: int) -> str:
+    from torchdoor.stats import mean_interval, percentile, wilson
+
     by_task: dict[str, list[dict[str, Any]]] = {}
     for r in records:
         by_task.setdefault(r["task"], []).append(r)
@@ -147,7 +114,7 @@ def table(records: list[dict[str, Any]], R: int) -> str:
         n, k = len(rtl), len(learned)
         lo, hi = wilson(k, n)
         m = statistics.fmean(learned) if learned else float("nan")
-        mlo, mhi = t_interval([float(x) for x in learned])
+        mlo, mhi = mean_interval([float(x) for x in learned])
         p90 = percentile([float(x) if x is not None else R + 1.0 for x in rtl], 0.9)
         p90s = f"{p90:.0f}" if p90 <= R else f">{R}"
         wall = sum(r["wall_time_s"] for r in rs)
