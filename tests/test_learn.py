@@ -30,6 +30,20 @@ def test_learns_the_door(tmp_path: Path) -> None:
     assert sum(s["final_greedy_success"]) >= 3
 
 
+@pytest.mark.slow
+def test_learns_a_mechanism_it_was_not_tuned_on(tmp_path: Path) -> None:
+    """A variant of the suite (a cabinet door latched by a bolt slid sideways, not a lifted
+    lever): no setting was chosen on it, and the shipped learn.yaml opens it."""
+    from torchdoor.paths import TASKS_DIR
+
+    task = load_task(TASKS_DIR / "variants" / "cabinet_door_bolt.yaml")
+    res = run(task, _quick_config(6), 4, 2, 0, tmp_path, progress=False, tensorboard=False)
+    s = res.summary
+    print("cabinet_door_bolt, 4 x 6:", s["rollouts_to_learn"], s["outcomes"])
+    assert s["success_rate"] >= 0.75
+    assert sum(s["final_greedy_success"]) >= 3
+
+
 def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     out = tmp_path / "run"
     code = main(
