@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from rollout_results import synthetic_result
 
 from torchdoor.agent import RolloutPlan
 from torchdoor.learn import load_config
@@ -17,29 +18,7 @@ from torchdoor.sim.rollout import RolloutResult
 
 
 def _result(plan: RolloutPlan, success: torch.Tensor, T: int) -> RolloutResult:
-    E = plan.n_worlds
-    z = torch.zeros(E, T)
-    return RolloutResult(
-        wrench=torch.zeros(E, T, 6),
-        policy_wrench=torch.zeros(E, T, 6),
-        speed=z,
-        ang_speed=z,
-        distance=torch.cumsum(torch.full((E, T), 0.01), -1),
-        phase=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
-        phase_mean=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
-        controller=z,
-        opening=z,
-        handle=z,
-        latched=torch.ones(E, T, dtype=torch.bool),
-        tool_pos=torch.zeros(E, T, 3),
-        length=torch.full((E,), T),
-        success=success,
-        time_to_open=torch.where(success, 2.0, 6.0),
-        max_opening=torch.where(success, 0.3, 0.0),
-        final_opening=torch.where(success, 0.3, 0.0),
-        fault=torch.zeros(E, dtype=torch.long),
-        max_grasp_error=torch.zeros(E),
-    )
+    return synthetic_result(success, T)
 
 
 class ScriptedSim:

@@ -155,34 +155,16 @@ def test_learn_yaml_states_the_defaults() -> None:
 
 def test_prior_shrink_pulls_an_unsuccessful_policy_toward_zero() -> None:
     """Until a stored roll-out succeeds, each update scales the PI² result by 1 - prior_shrink."""
+    from rollout_results import synthetic_result
+
     from torchdoor.learner import Learner
-    from torchdoor.sim.rollout import RolloutResult
 
     cfg = load_config(overrides=["learner.prior_shrink=0.5"])
     off = load_config(overrides=["learner.prior_shrink=0"])
     E, T = 2, cfg.rollout.n_learn
     g = torch.Generator().manual_seed(0)
-    z = torch.zeros(E, T)
-    result = RolloutResult(
-        wrench=torch.randn(E, T, 6, generator=g),
-        policy_wrench=torch.zeros(E, T, 6),
-        speed=z,
-        ang_speed=z,
-        distance=torch.cumsum(torch.full((E, T), 0.01), -1),
-        phase=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
-        phase_mean=torch.linspace(1, 0.05, T).expand(E, T).contiguous(),
-        controller=z,
-        opening=z,
-        handle=z,
-        latched=torch.ones(E, T, dtype=torch.bool),
-        tool_pos=torch.zeros(E, T, 3),
-        length=torch.full((E,), T),
-        success=torch.tensor([False, True]),
-        time_to_open=torch.tensor([6.0, 2.0]),
-        max_opening=torch.tensor([0.0, 0.3]),
-        final_opening=torch.tensor([0.0, 0.3]),
-        fault=torch.zeros(E, dtype=torch.long),
-        max_grasp_error=torch.zeros(E),
+    result = synthetic_result(
+        torch.tensor([False, True]), T, wrench=torch.randn(E, T, 6, generator=g)
     )
     shrunk, plain = Learner(cfg, 0.3, E), Learner(off, 0.3, E)
     for L in (shrunk, plain):
