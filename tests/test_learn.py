@@ -145,6 +145,41 @@ def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     assert torch.equal(wa, wb)
 
 
+@pytest.mark.parametrize("interrupt_at", [3, 4], ids=["exploring", "evaluating"])
+def test_interrupted_anywhere_then_resumed_is_exact(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, interrupt_at: int
+) -> None:
+    """Ctrl-C in the middle of a learning cycle (during its exploration roll-out, or during its
+    greedy evaluation after the update), then ``--resume``: the same summary and weights as
+    the run that was never interrupted. The checkpoint must hold a cycle boundary, never the
+    half-updated learner of the cycle that was cut."""
+    from torchdoor.sim.batched import BatchedSimulator
+
+    common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress"]
+    assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "straight")]) == 0
+    calls = {"n": 0}
+    original = BatchedSimulator.run
+
+    def interrupting(self, plan):  # type: ignore[no-untyped-def]
+        calls["n"] += 1
+        if calls["n"] == interrupt_at:
+            raise KeyboardInterrupt
+        return original(self, plan)
+
+    monkeypatch.setattr(BatchedSimulator, "run", interrupting)
+    assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "cut")]) == 130
+    monkeypatch.setattr(BatchedSimulator, "run", original)
+    assert main(["--resume", str(tmp_path / "cut"), "--workers", "0", "--no-progress"]) == 0
+    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
+    b = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
+    wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
+    assert torch.equal(wa, wb)
+
+
 def test_learn_yaml_states_the_defaults() -> None:
     """configs/learn.yaml and the dataclass defaults describe the same learner."""
     from torchdoor.config import to_dict

@@ -192,6 +192,23 @@ def run(
     bar = None
     interrupted: str | None = None
     sim = BatchedSimulator(setup, experiments, n_workers=workers)
+
+    saved_at = [learner.rollout_index]
+
+    def checkpoint() -> None:
+        saved_at[0] = learner.rollout_index
+        _atomic_save(
+            {
+                "learner": learner.state_dict(),
+                "wall_time_s": elapsed_before + time.monotonic() - t0,
+            },
+            ckpt_path,
+        )
+
+    # The checkpoint only ever holds a cycle boundary: an interrupt inside a cycle (after its
+    # noise was drawn, or after its update but before its greedy evaluation) leaves the last
+    # one in place, so that a resumed run repeats the cut cycle exactly.
+    checkpoint()
     try:
         if progress:
             from tqdm import tqdm
@@ -203,13 +220,7 @@ def run(
                 monitor.log_cycle(writer, rec)
             for msg in monitor.fault_messages(rec):
                 log.warning(msg)
-            _atomic_save(
-                {
-                    "learner": learner.state_dict(),
-                    "wall_time_s": elapsed_before + time.monotonic() - t0,
-                },
-                ckpt_path,
-            )
+            checkpoint()
             if bar is not None:
                 g = rec.greedy
                 bar.set_postfix(
@@ -226,11 +237,10 @@ def run(
         sim.close()
     wall = elapsed_before + time.monotonic() - t0
     if interrupted is not None:
-        _atomic_save({"learner": learner.state_dict(), "wall_time_s": wall}, ckpt_path)
         if writer is not None:
             writer.close()
         raise KeyboardInterrupt(
-            f"interrupted ({interrupted}) after {learner.rollout_index} roll-outs; checkpoint "
+            f"interrupted ({interrupted}); checkpoint of {saved_at[0]} complete roll-outs "
             f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
         )
     summary = summarize(learner, task, seed, wall, workers)
