@@ -41,6 +41,25 @@ def test_registered_ids() -> None:
     assert register_envs() == list(ENV_IDS.values())
     for env_id in ENV_IDS.values():
         assert env_id in gym.registry
+        assert gym.registry[env_id].max_episode_steps == 120  # 6 s of 50 ms steps
+
+
+def test_make_without_importing_torchdoor_first() -> None:
+    """A fresh interpreter: ``gym.make("torchdoor.envs:torchdoor/Door-v0")`` imports the
+    module itself and gives an env whose time limit is one episode."""
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium as gym\n"
+        "env = gym.make('torchdoor.envs:torchdoor/Door-v0')\n"
+        "print(env.spec.max_episode_steps, env.reset(seed=0)[0].shape)\n"
+        "env.close()\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    ).stdout
+    assert out.strip().splitlines()[-1] == "120 (27,)"
 
 
 @pytest.mark.parametrize("name", sorted(ENV_IDS))

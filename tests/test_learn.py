@@ -76,7 +76,7 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
         assert key in s
     assert s["task"] == "door" and s["experiments"] == 2 and s["rollouts"] == 2 and s["seed"] == 3
     assert len(s["rollouts_to_learn"]) == 2
-    policy = torch.load(out / "policy.pt", weights_only=False)
+    policy = torch.load(out / "policy.pt", weights_only=True)
     assert policy["weights"].shape == (2, 3, 10)
     assert policy["task"]["name"] == "door"
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -140,8 +140,8 @@ def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     a.pop("wall_time_s")
     b.pop("wall_time_s")
     assert a == b
-    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=False)["weights"]
-    wb = torch.load(tmp_path / "resumed" / "policy.pt", weights_only=False)["weights"]
+    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
+    wb = torch.load(tmp_path / "resumed" / "policy.pt", weights_only=True)["weights"]
     assert torch.equal(wa, wb)
 
 
@@ -206,3 +206,17 @@ def test_prior_shrink_pulls_an_unsuccessful_policy_toward_zero() -> None:
         L.learn_from(result, L.plan())
     assert torch.allclose(shrunk.weights[0], 0.5 * plain.weights[0])  # failed: pulled back
     assert torch.allclose(shrunk.weights[1], plain.weights[1])  # succeeded: untouched
+
+
+@pytest.mark.parametrize("where", ["/etc/passwd/run", "/proc/torchdoor-run", "FILE"])
+def test_unwritable_logdir_exits_2_naming_it(
+    where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run folder that cannot be created or written: exit 2, one line that names it."""
+    if where == "FILE":
+        (tmp_path / "taken").write_text("a file, not a folder")
+        where = str(tmp_path / "taken")
+    code = main(["--experiments", "1", "--rollouts", "1", "--workers", "0", "--logdir", where])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1 and where in err and "cannot write" in err

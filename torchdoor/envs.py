@@ -39,7 +39,11 @@ total cost PI² minimises (up to the sampling of the intermediate cost, 50 ms in
 
 Registered ids (:func:`register_envs`, called on import when gymnasium is installed):
 ``torchdoor/Door-v0``, ``torchdoor/SlidingDoor-v0``, ``torchdoor/CabinetDoor-v0``,
-``torchdoor/Drawer-v0``, ``torchdoor/Flap-v0``. :func:`make_env` builds one for any task YAML.
+``torchdoor/Drawer-v0``, ``torchdoor/Flap-v0``, each with ``max_episode_steps`` = one episode
+(120 steps of 50 ms). Gymnasium ≥ 1.0 has no plugin entry points; its ``module:id`` form imports
+this module on demand, so no import is needed first:
+``gymnasium.make("torchdoor.envs:torchdoor/Door-v0")``. :func:`make_env` builds one for any
+task YAML.
 """
 
 from __future__ import annotations
@@ -104,8 +108,7 @@ MECHANISM_OBS_NAMES: tuple[str, ...] = ("opening", "handle")
 
 def _load_config(config: Any) -> Any:
     """A :class:`torchdoor.learner.Config` from ``None`` (learn.yaml), a path or a Config."""
-    from torchdoor.learn import DEFAULT_CONFIG, load_config
-    from torchdoor.learner import Config
+    from torchdoor.learner import DEFAULT_CONFIG, Config, load_config
 
     if config is None:
         return load_config(DEFAULT_CONFIG)
@@ -380,6 +383,10 @@ def register_envs() -> list[str]:
     """
     if not HAVE_GYMNASIUM:
         return []
+    from torchdoor.sim.rollout import RolloutConfig
+
+    rc = RolloutConfig()
+    steps = round(rc.episode_length / rc.outer_dt)  # the env truncates there itself, too
     registered = []
     for name, env_id in ENV_IDS.items():
         if env_id not in gym.registry:
@@ -387,7 +394,7 @@ def register_envs() -> list[str]:
                 id=env_id,
                 entry_point="torchdoor.envs:DoorEnv",
                 kwargs={"task": name},
-                max_episode_steps=None,
+                max_episode_steps=steps,
                 disable_env_checker=False,
             )
         registered.append(env_id)

@@ -28,6 +28,8 @@ import pytorch_kinematics as pk
 import torch
 from torch import Tensor
 
+from torchdoor.paths import LWR4_URDF
+
 __all__ = [
     "DEFAULT_URDF",
     "ArmKinematics",
@@ -36,8 +38,8 @@ __all__ = [
     "nullspace_projector",
 ]
 
-DEFAULT_URDF: Path = Path(__file__).resolve().parents[1] / "urdf" / "lwr4.urdf"
-"""The LWR4 description shipped with the repository (``<repo>/urdf/lwr4.urdf``)."""
+DEFAULT_URDF: Path = LWR4_URDF
+"""The LWR4 description shipped with torchdoor (``<repo>/urdf/lwr4.urdf``; see ``paths``)."""
 
 
 def _read_urdf(urdf: str | Path) -> tuple[Path, str]:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import signal
 import sys
 import time
@@ -26,15 +25,14 @@ from typing import Any
 import torch
 import yaml
 
-from torchdoor.config import ConfigError, apply_overrides, from_mapping, load_yaml, to_dict
-from torchdoor.learner import Config, Learner
-from torchdoor.paths import CONFIGS_DIR
+from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
+from torchdoor.learner import DEFAULT_CONFIG, Config, Learner, load_config
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
+from torchdoor.storage import atomic_save, atomic_write_text, load_tensors, provenance
 
 log = logging.getLogger("torchdoor")
-DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
 
 
 @dataclass
@@ -44,30 +42,6 @@ class RunResult:
     summary: dict[str, Any]
     learner: Learner
     logdir: Path
-
-
-def load_config(
-    path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
-) -> Config:
-    """Learner configuration from a YAML file plus ``key=value`` overrides."""
-    data: dict[str, Any] = load_yaml(path) if path is not None else {}
-    source = str(path) if path is not None else "<defaults>"
-    if overrides:
-        apply_overrides(data, overrides)
-        source += " + --set"
-    return from_mapping(Config, data, source=source)
-
-
-def _atomic_save(obj: Any, path: Path) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
-def _atomic_write_text(text: str, path: Path) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def summarize(
@@ -86,6 +60,8 @@ def summarize(
         else torch.zeros(0, learner.E, dtype=torch.bool)
     )
     return {
+        "format": "torchdoor.summary/1",
+        **provenance(),
         "task": task.name,
         "experiments": learner.E,
         "rollouts": learner.rollout_index,
@@ -110,9 +86,10 @@ def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) ->
     """``policy.pt``: the policy of every experiment (weights and the phase tables of (22) it
     is replayed with, :meth:`Learner.policy_plan`) plus the sampler, task and configuration."""
     plan = learner.policy_plan()
-    _atomic_save(
+    atomic_save(
         {
             "format": "torchdoor.policy/2",
+            **provenance(),
             "weights": plan.weights,  # (E, D, M)
             "phase_tables": {
                 "nu_table": plan.nu_table,  # (E, L, T) m
@@ -127,6 +104,21 @@ def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) ->
         },
         path,
     )
+
+
+def _writable_folder(path: Path) -> None:
+    """Create ``path`` (with parents) and check that files can be written in it; a
+    :class:`ConfigError` naming it otherwise (exit 2 from the CLI, before any work is done)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".torchdoor-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(
+            f"cannot write the run folder here ({exc.strerror or type(exc).__name__})",
+            source=path,
+        ) from None
 
 
 class _InterruptedError(Exception):
@@ -147,7 +139,7 @@ def run(
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``."""
     from torchdoor import monitor
 
-    logdir.mkdir(parents=True, exist_ok=True)
+    _writable_folder(logdir)
     learner = Learner(
         config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
     )
@@ -156,7 +148,7 @@ def run(
     if resume:
         if not ckpt_path.is_file():
             raise ConfigError("no checkpoint.pt to resume from", source=logdir)
-        ckpt = torch.load(ckpt_path, weights_only=False)
+        ckpt = load_tensors(ckpt_path)
         learner.load_state_dict(ckpt["learner"])
         elapsed_before = float(ckpt.get("wall_time_s", 0.0))
         log.info("resuming %s at roll-out %d", logdir, learner.rollout_index)
@@ -197,7 +189,7 @@ def run(
 
     def checkpoint() -> None:
         saved_at[0] = learner.rollout_index
-        _atomic_save(
+        atomic_save(
             {
                 "learner": learner.state_dict(),
                 "wall_time_s": elapsed_before + time.monotonic() - t0,
@@ -244,7 +236,7 @@ def run(
             f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
         )
     summary = summarize(learner, task, seed, wall, workers)
-    _atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
+    atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
     save_policy(learner, task, config, logdir / "policy.pt")
     if learner.history:
         monitor.save_figure(
@@ -324,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="simulation processes (0 = in-process)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
-        "--logdir", type=Path, default=None, help="output folder (default runs/TASK-TIME)"
+        "--logdir", type=Path, default=None, help="output folder (default runs/TASK-sSEED-TIME)"
     )
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="learner settings YAML")
     p.add_argument(
@@ -372,7 +364,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.workers < 0:
                 raise ConfigError("must be >= 0", source="--workers")
             experiments, workers, seed = args.experiments, args.workers, args.seed
-            logdir = args.logdir or Path("runs") / f"{task.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+            logdir = args.logdir or (
+                Path("runs") / f"{task.name}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+            )
         result = run(
             task,
             config,

@@ -13,18 +13,19 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal, Protocol
 
 import torch
 from torch import Tensor
 
 from torchdoor.agent import PolicyConfig, RolloutPlan
-from torchdoor.config import require
+from torchdoor.config import apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
 from torchdoor.costs import CostConfig, rollout_costs
+from torchdoor.interface import FAULT_NONE, PhysicsSettings, RolloutConfig, RolloutResult
+from torchdoor.paths import CONFIGS_DIR
 from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule, episodic_weights
-from torchdoor.sim.rollout import FAULT_NONE, RolloutConfig, RolloutResult
-from torchdoor.sim.world import PhysicsSettings
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,13 @@ class LearnerConfig:
             first roll-out) or ``found`` (from the first roll-out after one of its roll-outs
             opened the mechanism: an experiment that has found nothing keeps exploring at the
             initial variance instead of searching ever more narrowly).
+        grow: while an experiment has not yet stored a roll-out that opened the mechanism, its
+            variance is multiplied by ``grow`` per roll-out (``sigma2 * grow**l``, at most
+            ``sigma2 * grow_max``): a search that finds nothing widens instead of dead-ending
+            where its noise no longer starts the unlatching motion. From the first success on
+            the variance restarts at ``sigma2`` and decays as ``decay_from`` says. 1 = off.
+        grow_max: cap of the growth, as a multiple of ``sigma2``. Both act with
+            ``decay_from: found``.
         noise: ``weights`` (one Gaussian draw per kernel and roll-out: smooth in time) or
             ``time`` (a fresh draw each learning sample, as in Algorithm 1 lines 10–11).
         h: PI² eliteness.
@@ -76,6 +84,8 @@ class LearnerConfig:
     sigma2: float = 50.0
     decay: float = 0.97
     decay_from: Literal["start", "found"] = "found"
+    grow: float = 1.0
+    grow_max: float = 4.0
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
@@ -93,6 +103,8 @@ class LearnerConfig:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
         require(self.sigma2 >= 0, "sigma2", "must be >= 0")
         require(0 < self.decay <= 1, "decay", "must be in (0, 1]")
+        require(self.grow >= 1, "grow", "must be >= 1")
+        require(self.grow_max >= 1, "grow_max", "must be >= 1")
         require(self.h > 0, "h", "must be > 0")
         require(self.ridge >= 0, "ridge", "must be >= 0")
         require(self.cost_resolution >= 0, "cost_resolution", "must be >= 0")
@@ -208,7 +220,12 @@ class Learner:
         if self.cfg.learner.decay_from == "start":
             return torch.full((self.E,), float(self.noise.variance(i)))
         since = torch.where(self.found_at >= 0, i - self.found_at, 0).clamp_min(0)
-        return self.noise.variance(since).float()
+        decayed = self.noise.variance(since).float()
+        lc = self.cfg.learner
+        if lc.grow == 1:
+            return decayed
+        widened = lc.sigma2 * min(lc.grow**i, lc.grow_max)
+        return torch.where(self.found_at >= 0, decayed, torch.full_like(decayed, widened))
 
     def plan(self, greedy: bool = False) -> RolloutPlan:
         """The next roll-out's plan: current weights, fresh noise (unless greedy), phase tables."""
@@ -465,3 +482,19 @@ def _select_result(mask: Tensor, a: RolloutResult, b: RolloutResult) -> RolloutR
             for f in RolloutResult.__dataclass_fields__
         }
     )
+
+
+DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
+"""The shipped learner settings, one set for every task (``configs/learn.yaml``)."""
+
+
+def load_config(
+    path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
+) -> Config:
+    """Learner configuration from a YAML file plus ``key=value`` overrides."""
+    data: dict[str, Any] = load_yaml(path) if path is not None else {}
+    source = str(path) if path is not None else "<defaults>"
+    if overrides:
+        apply_overrides(data, overrides)
+        source += " + --set"
+    return from_mapping(Config, data, source=source)

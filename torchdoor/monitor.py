@@ -13,8 +13,8 @@ import torch
 from torch import Tensor
 from torch.utils.tensorboard import SummaryWriter
 
+from torchdoor.interface import FAULT_NAMES
 from torchdoor.learner import CycleRecord
-from torchdoor.sim.rollout import FAULT_NAMES
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 

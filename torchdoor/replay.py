@@ -27,6 +27,7 @@ from torchdoor.pi2 import ImportanceSampler
 from torchdoor.sim.rollout import RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec
 from torchdoor.sim.world import World
+from torchdoor.storage import load_tensors
 
 
 def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
@@ -34,7 +35,7 @@ def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
     path = path / "policy.pt" if path.is_dir() else path
     if not path.is_file():
         raise ConfigError("no policy.pt here (run python -m torchdoor.learn first)", source=path)
-    data = torch.load(path, weights_only=False)
+    data = load_tensors(path)
     task = from_mapping(TaskSpec, data["task"], source=f"{path}:task")
     config = from_mapping(Config, data["config"], source=f"{path}:config")
     return data, task, config

@@ -11,12 +11,12 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
+from torchdoor.interface import PhysicsSettings  # re-exported
 from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
 from torchdoor.sim.robot import Robot
 from torchdoor.sim.task import TaskSpec
@@ -24,30 +24,6 @@ from torchdoor.sim.task import TaskSpec
 
 class GraspError(RuntimeError):
     """No arm configuration reaches the task's handle within the tolerances."""
-
-
-@dataclass(frozen=True)
-class PhysicsSettings:
-    """PyBullet settings shared by every world.
-
-    Attributes:
-        dt: simulation (inner-loop) step, s.
-        solver_iterations: constraint-solver iterations per step.
-        gravity: m/s^2 along -z.
-        grasp_max_force: force cap of the grasp constraint, N.
-    """
-
-    dt: float = 0.002
-    solver_iterations: int = 30
-    gravity: float = 9.81
-    grasp_max_force: float = 2000.0
-
-    def __post_init__(self) -> None:
-        from torchdoor.config import require
-
-        require(self.dt > 0, "dt", "must be > 0 s")
-        require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")
-        require(self.grasp_max_force > 0, "grasp_max_force", "must be > 0 N")
 
 
 def _tool_orientation(task: TaskSpec) -> list[float]:

@@ -1,0 +1,172 @@
+"""The interface between the learner and the simulator, importable without PyBullet.
+
+What a learner hands a simulator and gets back, and the settings both sides read:
+
+* :class:`torchdoor.agent.RolloutPlan` (in :mod:`torchdoor.agent`, re-exported here) — the
+  policy weights, noise and phase tables of one learning cycle, (K, D, M) tensors;
+* :class:`RolloutResult` — the recorded signals of K roll-outs at the learning rate, (K, T, ...);
+* :class:`RolloutConfig` — timing and safety limits of a roll-out; :class:`PhysicsSettings` —
+  the simulator's step, solver and grasp settings;
+* the fault codes ``FAULT_*`` and their names :data:`FAULT_NAMES`.
+
+:mod:`torchdoor.learner` depends on this module, never on :mod:`torchdoor.sim`; the simulator
+(:mod:`torchdoor.sim.rollout`, :mod:`torchdoor.sim.world`) implements it and re-exports these
+names for existing imports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from torchdoor.agent import RolloutPlan
+from torchdoor.config import require
+
+FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
+FAULT_NAMES = {
+    FAULT_NONE: "none",
+    FAULT_NONFINITE: "non-finite state",
+    FAULT_VELOCITY: "joint velocity over its limit",
+    FAULT_JOINT_LIMIT: "joint limit reached",
+    FAULT_GRASP: "grasp slipped",
+}
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    """Timing and safety limits of a roll-out.
+
+    Attributes:
+        episode_length: maximum roll-out duration (s).
+        dt: inner loop / simulation step (s); paper: 0.002.
+        outer_dt: outer loop period (s); paper: 0.05.
+        learn_dt: learning-signal period (s); paper: 0.1.
+        joint_damping: inner-loop damping D per joint (N m s/rad).
+        joint_limit_margin: a joint closer than this to its limit ends the roll-out (rad).
+        velocity_factor: a joint faster than this times its limit ends the roll-out.
+        max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
+    """
+
+    episode_length: float = 6.0
+    dt: float = 0.002
+    outer_dt: float = 0.05
+    learn_dt: float = 0.1
+    joint_damping: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.04)
+    joint_limit_margin: float = 0.02
+    velocity_factor: float = 1.0
+    max_grasp_error: float = 0.03
+
+    def __post_init__(self) -> None:
+        require(self.dt > 0, "dt", "must be > 0")
+        require(self.episode_length > 0, "episode_length", "must be > 0")
+        ratio = self.outer_dt / self.dt
+        require(
+            abs(ratio - round(ratio)) < 1e-6 and ratio >= 1, "outer_dt", "must be a multiple of dt"
+        )
+        ratio = self.learn_dt / self.outer_dt
+        require(
+            abs(ratio - round(ratio)) < 1e-6 and ratio >= 1,
+            "learn_dt",
+            "must be a multiple of outer_dt",
+        )
+        require(self.episode_length >= self.learn_dt, "episode_length", "must be >= learn_dt")
+        ratio = self.episode_length / self.learn_dt
+        require(
+            abs(ratio - round(ratio)) < 1e-6,
+            "episode_length",
+            f"must be a multiple of learn_dt ({self.learn_dt} s)",
+        )
+        require(self.velocity_factor > 0, "velocity_factor", "must be > 0")
+        require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
+        require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
+        require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")
+        require(all(d >= 0 for d in self.joint_damping), "joint_damping", "must be >= 0")
+
+    @property
+    def n_learn(self) -> int:
+        """Learning samples per roll-out (T)."""
+        return round(self.episode_length / self.learn_dt)
+
+    @property
+    def inner_per_outer(self) -> int:
+        return round(self.outer_dt / self.dt)
+
+    @property
+    def outer_per_learn(self) -> int:
+        return round(self.learn_dt / self.outer_dt)
+
+
+@dataclass
+class RolloutResult:
+    """Recorded signals of K roll-outs at the learning rate (T samples).
+
+    Per-sample tensors are (K, T, ...); entries past ``length`` repeat the last recorded value
+    (the paper's padding of prematurely finished roll-outs). Units: N, N m, m, m/s, rad, rad/s.
+    """
+
+    wrench: Tensor  # (K, T, 6) mean applied [F; M] over each learning interval
+    policy_wrench: Tensor  # (K, T, 6) its share from the policy (learned + noise)
+    speed: Tensor  # (K, T) tool speed, m/s
+    ang_speed: Tensor  # (K, T) tool angular speed, rad/s
+    distance: Tensor  # (K, T) travelled distance nu, m
+    phase: Tensor  # (K, T) auxiliary phase used at the end of each learning interval
+    phase_mean: Tensor  # (K, T) mean auxiliary phase over each learning interval
+    controller: Tensor  # (K, T) fraction of the interval the controller acted
+    opening: Tensor  # (K, T) rad or m
+    handle: Tensor  # (K, T) rad or m
+    latched: Tensor  # (K, T) bool
+    tool_pos: Tensor  # (K, T, 3) base frame, m
+    length: Tensor  # (K,) long: samples recorded before the roll-out ended
+    success: Tensor  # (K,) bool
+    time_to_open: Tensor  # (K,) s (episode_length where not opened)
+    max_opening: Tensor  # (K,)
+    final_opening: Tensor  # (K,)
+    fault: Tensor  # (K,) long fault code (FAULT_*)
+    max_grasp_error: Tensor  # (K,) m
+
+    @staticmethod
+    def concat(parts: list[RolloutResult]) -> RolloutResult:
+        return RolloutResult(
+            **{
+                f: torch.cat([getattr(p, f) for p in parts], dim=0)
+                for f in RolloutResult.__dataclass_fields__
+            }
+        )
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """PyBullet settings shared by every world.
+
+    Attributes:
+        dt: simulation (inner-loop) step, s.
+        solver_iterations: constraint-solver iterations per step.
+        gravity: m/s^2 along -z.
+        grasp_max_force: force cap of the grasp constraint, N.
+    """
+
+    dt: float = 0.002
+    solver_iterations: int = 30
+    gravity: float = 9.81
+    grasp_max_force: float = 2000.0
+
+    def __post_init__(self) -> None:
+        require(self.dt > 0, "dt", "must be > 0 s")
+        require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")
+        require(self.grasp_max_force > 0, "grasp_max_force", "must be > 0 N")
+
+
+__all__ = [
+    "FAULT_GRASP",
+    "FAULT_JOINT_LIMIT",
+    "FAULT_NAMES",
+    "FAULT_NONE",
+    "FAULT_NONFINITE",
+    "FAULT_VELOCITY",
+    "PhysicsSettings",
+    "RolloutConfig",
+    "RolloutPlan",
+    "RolloutResult",
+]
