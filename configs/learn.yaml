@@ -6,6 +6,8 @@ learner:
   sigma2: 50.0          # paper: initial exploration variance 50 (taken as N^2)
   decay: 0.97           # paper: alpha
   decay_from: found     # the noise decays from an experiment's first success on; "start" = the paper
+  grow: 1.15            # until an experiment's first success its variance grows 15 % per roll-out...
+  grow_max: 4.0         # ...up to 4x sigma2: a search that finds nothing widens (1 = off)
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
   h: 10.0               # PI^2 eliteness
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB

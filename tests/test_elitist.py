@@ -103,7 +103,9 @@ def test_incumbent_survives_a_checkpoint() -> None:
 def test_noise_decays_from_each_experiments_first_success() -> None:
     """``decay_from: found``: sigma^2 stays at its initial value until an experiment stores a
     success, then decays by ``decay`` per roll-out from there; ``start`` decays for all alike."""
-    cfg = load_config(overrides=["learner.decay_from=found", "learner.sigma2=50"])
+    cfg = load_config(
+        overrides=["learner.decay_from=found", "learner.sigma2=50", "learner.grow=1.0"]
+    )
     learner = Learner(cfg, 0.3, n_experiments=2, seed=0)
     sim = ScriptedSim(learner.T)
     for _ in range(3):

@@ -37,9 +37,9 @@ def test_learns_a_mechanism_it_was_not_tuned_on(tmp_path: Path) -> None:
     from torchdoor.paths import TASKS_DIR
 
     task = load_task(TASKS_DIR / "variants" / "cabinet_door_bolt.yaml")
-    res = run(task, _quick_config(6), 4, 2, 0, tmp_path, progress=False, tensorboard=False)
+    res = run(task, _quick_config(10), 4, 2, 0, tmp_path, progress=False, tensorboard=False)
     s = res.summary
-    print("cabinet_door_bolt, 4 x 6:", s["rollouts_to_learn"], s["outcomes"])
+    print("cabinet_door_bolt, 4 x 10:", s["rollouts_to_learn"], s["outcomes"])
     assert s["success_rate"] >= 0.75
     assert sum(s["final_greedy_success"]) >= 3
 

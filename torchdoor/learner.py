@@ -84,7 +84,7 @@ class LearnerConfig:
     sigma2: float = 50.0
     decay: float = 0.97
     decay_from: Literal["start", "found"] = "found"
-    grow: float = 1.0
+    grow: float = 1.15
     grow_max: float = 4.0
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
