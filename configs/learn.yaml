@@ -4,6 +4,7 @@
 learner:
   rollouts: 20          # paper: 20 roll-outs per experiment
   sigma2: 50.0          # paper: initial exploration variance 50 (taken as N^2)
+  sigma2_torque: 0.09   # (N m)^2, the torque dimensions of tasks that learn torques (0.3 N m std)
   decay: 0.97           # paper: alpha
   decay_from: found     # the noise decays from an experiment's first success on; "start" = the paper
   grow: 1.15            # until an experiment's first success its variance grows 15 % per roll-out...
@@ -22,9 +23,9 @@ learner:
   elitist: true         # an update replaces a policy that works only if it works too
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
-  ko: 50.0              # paper: Ko = 50 I  (N m per rad/s)
+  ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README
   v_d: 0.2              # desired tool speed, m/s
-  omega_d: 0.5          # desired angular speed, rad/s
+  omega_d: 1.0          # desired angular speed, rad/s (torque tasks only)
   lam: 100.0            # direction filter (5) bandwidth, 1/m
   lam_o: 10.0           # direction filter (10) bandwidth, 1/rad
   max_force: 40.0       # N
@@ -33,6 +34,7 @@ controller:
   v_off: 0.01           # "stopped" once slower than this for n_off outer steps (m/s)
   n_on: 2
   n_off: 2
+  gamma_on: 0.1         # m/rad of angular speed in the moving test, where the controller applies torques
   power_gate: true      # only motions along the applied force count as moving
   null_stiffness: 5.0   # posture keeping (12), N m/rad
   null_damping: 0.5

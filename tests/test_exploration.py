@@ -55,3 +55,37 @@ def test_plan_noise_has_the_experiments_own_scale() -> None:
 def test_growth_settings_are_validated(key: str) -> None:
     with pytest.raises(ConfigError, match=key.split("=")[0].split(".")[1]):
         load_config(overrides=[key])
+
+
+def test_torque_noise_has_its_own_scale() -> None:
+    """A 6-D (force + torque) policy explores torques with sigma2_torque, on the same schedule;
+    the force rows are the draws a 3-D policy would make."""
+    cfg = load_config(overrides=["policy.n_kernels=400", "learner.sigma2_torque=0.09"])
+    six = Learner(cfg, 0.3, 2, n_dims=6, seed=4)
+    three = Learner(cfg, 0.3, 2, n_dims=3, seed=4)
+    six.rollout_index = three.rollout_index = 5  # nothing found yet: both widened alike
+    n6, n3 = six.plan().weight_noise, three.plan().weight_noise
+    widened = 50 * 1.15**5
+    assert n6[:, :3].std().item() == pytest.approx(math.sqrt(widened), rel=0.05)
+    assert n6[:, 3:].std().item() == pytest.approx(math.sqrt(0.09 / 50 * widened), rel=0.05)
+    assert n3.std().item() == pytest.approx(math.sqrt(widened), rel=0.05)
+
+
+def test_safe_torque_bounds_every_joint_speed() -> None:
+    """|M| <= 0.9 min_j D_j qdot_max,j: with tau_j = (J_w^T M)_j <= |M| and qdot_j = tau_j / D_j
+    in steady state, no joint exceeds 0.9 of its limit, whatever the direction of M."""
+    import numpy as np
+
+    from torchdoor.sim.rollout import safe_torque
+
+    damping = np.array([2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.5])
+    limits = np.array([1.92, 1.92, 2.234, 2.234, 3.56, 3.211, 3.211])
+    cap = safe_torque(damping, limits)
+    assert cap == pytest.approx(0.9 * 0.3 * 3.211)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        axes = rng.normal(size=(7, 3))
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)  # unit joint axes (rows of J_w^T)
+        m = rng.normal(size=3)
+        m *= cap / np.linalg.norm(m)
+        assert np.all(np.abs(axes @ m) / damping <= 0.9 * limits + 1e-12)

@@ -41,6 +41,8 @@ HOLD_FORCE = 30.0  # N along the opening direction, against a latched mechanism
 HANDLE_FORCE = 8.0  # N along the handle's direction: above every task's unlatch force
 OPEN_FORCE = 6.0  # N along the opening direction: above every task's opening force
 WEAK_HANDLE_FORCE = 3.0  # N: below every task's unlatch force
+HANDLE_TORQUE = 0.6  # N m about a knob's axis: above every torque task's unlatch torque
+WEAK_HANDLE_TORQUE = 0.1  # N m: below every torque task's unlatch torque
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -85,6 +87,38 @@ def joint_direction(w: World, which: str) -> np.ndarray:
     return d / np.linalg.norm(d)
 
 
+def joint_axis(w: World, which: str) -> tuple[np.ndarray, np.ndarray]:
+    """World axis (3,) of joint ``which`` and the grip's lever arm (3,) from a point on it."""
+    m = w.mechanism
+    j = m.opening_joint if which == "opening" else m.handle_joint
+    info = pb.getJointInfo(m.body, j, physicsClientId=w.client)
+    link = pb.getLinkState(m.body, j, computeForwardKinematics=True, physicsClientId=w.client)
+    rot = np.asarray(pb.getMatrixFromQuaternion(link[5])).reshape(3, 3)
+    grip, _ = m.grip_pose()
+    return rot @ np.asarray(info[13]), grip - np.asarray(link[4])
+
+
+def handle_is_turned(w: World) -> bool:
+    """A knob: a revolute handle whose axis passes through the grip, so that turning it moves
+    the grip point not at all and only a tool torque about the axis unlatches it."""
+    if w.task.handle.type != "revolute":
+        return False
+    axis, arm = joint_axis(w, "handle")
+    return bool(np.linalg.norm(np.cross(axis, arm)) < 1e-3)
+
+
+def handle_wrench(w: World, force: float, torque: float) -> np.ndarray:
+    """The tool wrench (6,) that works the handle: ``force`` N along its direction of motion
+    (a lever, knob slid, lift), or ``torque`` N m about its axis for a knob that is turned."""
+    wrench = np.zeros(6)
+    if handle_is_turned(w):
+        axis, _ = joint_axis(w, "handle")
+        wrench[3:] = torque * axis / np.linalg.norm(axis)
+    else:
+        wrench[:3] = force * joint_direction(w, "handle")
+    return wrench
+
+
 def joint_margin(w: World) -> float:
     """Smallest distance (rad) of any arm joint to its limit."""
     q, _ = w.robot.state()
@@ -104,17 +138,22 @@ class Run:
 def apply_forces(
     w: World, force: Callable[[World, float], np.ndarray], duration: float, stop_at_target: bool
 ) -> Run:
-    """Apply the grip force ``force(world, t)`` (3,) N for ``duration`` s; record the motion."""
+    """Apply the grip force ``force(world, t)`` (3,) N, or the wrench (6,) [N; N m], for
+    ``duration`` s through the tool Jacobian; record the motion."""
     run = Run()
     zeros = [0.0] * 7
     for k in range(round(duration / w.physics.dt)):
         t = k * w.physics.dt
         q, _ = w.robot.state()
-        lin, _ = pb.calculateJacobian(
+        lin, ang = pb.calculateJacobian(
             w.robot.body, w.robot.tool_link, [0, 0, 0], q.tolist(), zeros, zeros,
             physicsClientId=w.client,
         )  # fmt: skip
-        w.inner_step(np.asarray(lin).T @ force(w, t), DAMPING)
+        f = np.asarray(force(w, t), dtype=float)
+        tau = np.asarray(lin).T @ f[:3]
+        if f.shape[0] == 6:
+            tau = tau + np.asarray(ang).T @ f[3:]
+        w.inner_step(tau, DAMPING)
         opening, handle, _, _ = w.mechanism.joint_positions()
         run.max_opening = max(run.max_opening, opening)
         run.max_handle = max(run.max_handle, handle)
@@ -133,16 +172,19 @@ def apply_forces(
 
 def unlatch_and_open(w: World, t: float) -> np.ndarray:
     """Move the handle (without pushing the panel back) until the panel is out of its frame;
-    pull along the opening direction from 0.3 s on."""
+    pull along the opening direction from 0.3 s on. A knob is turned by a torque instead."""
     d_o = joint_direction(w, "opening")
-    force = np.zeros(3)
+    wrench = np.zeros(6)
     if w.mechanism.joint_positions()[0] < 2 * w.task.latch.relatch_below:
-        d_h = joint_direction(w, "handle")
-        d_h = d_h - (d_h @ d_o) * d_o
-        force += HANDLE_FORCE * d_h / np.linalg.norm(d_h)
+        if handle_is_turned(w):
+            wrench += handle_wrench(w, 0.0, HANDLE_TORQUE)
+        else:
+            d_h = joint_direction(w, "handle")
+            d_h = d_h - (d_h @ d_o) * d_o
+            wrench[:3] += HANDLE_FORCE * d_h / np.linalg.norm(d_h)
     if t >= 0.3:
-        force += OPEN_FORCE * d_o
-    return force
+        wrench[:3] += OPEN_FORCE * d_o
+    return wrench
 
 
 def controller_only(
@@ -239,7 +281,7 @@ def test_weak_handle_force_keeps_latch(name: str, worlds) -> None:
     w = worlds(name)
     w.reset()
     run = apply_forces(
-        w, lambda w_, t: WEAK_HANDLE_FORCE * joint_direction(w_, "handle"), 1.0, False
+        w, lambda w_, t: handle_wrench(w_, WEAK_HANDLE_FORCE, WEAK_HANDLE_TORQUE), 1.0, False
     )
     assert run.max_handle < w.task.latch.threshold
     assert not run.released
@@ -299,10 +341,59 @@ def test_tool_pose_matches_kinematics(name: str, worlds, kin) -> None:
 def test_spring_returns_handle_and_latch_reengages(name: str, worlds) -> None:
     w = worlds(name)
     w.reset()
-    run = apply_forces(w, lambda w_, t: HANDLE_FORCE * joint_direction(w_, "handle"), 1.5, False)
+    run = apply_forces(w, lambda w_, t: handle_wrench(w_, HANDLE_FORCE, HANDLE_TORQUE), 1.5, False)
     assert run.released
     apply_forces(w, lambda w_, t: np.zeros(3), 1.0, False)
     opening, handle, _, _ = w.mechanism.joint_positions()
     assert handle < 0.1 * w.task.latch.threshold
     assert opening < w.task.latch.relatch_below
     assert w.mechanism.latched
+
+
+TORQUE_TASKS = [
+    t for t in sorted(p.stem for p in TASKS_DIR.glob("*.yaml")) if load_task(t).learn_torques
+]
+
+
+def test_torque_tasks_are_shipped() -> None:
+    """At least two mechanisms that only a torque unlatches (issue 13)."""
+    assert len(TORQUE_TASKS) >= 2
+
+
+@pytest.mark.parametrize("name", TORQUE_TASKS)
+def test_a_knob_cannot_be_forced_open(name: str, worlds) -> None:
+    """A torque task's handle is a knob: the grip sits on its axis, so no force turns it (the
+    reason the task needs torques) — 8 N in any of six directions leaves it latched."""
+    w = worlds(name)
+    assert handle_is_turned(w)
+    for direction in np.vstack([np.eye(3), -np.eye(3)]):
+        w.reset()
+        run = apply_forces(w, lambda w_, t, d=direction: HANDLE_FORCE * d, 1.0, False)
+        assert run.max_handle < w.task.latch.threshold
+        assert not run.released
+
+
+@pytest.mark.parametrize("name", TORQUE_TASKS)
+def test_torque_past_threshold_without_overspeed(name: str, worlds) -> None:
+    """The torque cap of a torque task (``safe_torque``) turns the knob past its threshold, and
+    keeps every joint below its speed limit while it does."""
+    from torchdoor.interface import RolloutConfig
+    from torchdoor.sim.rollout import safe_torque
+
+    w = worlds(name)
+    damping = np.asarray(RolloutConfig().damping_for(True))
+    cap = safe_torque(damping, w.robot.velocity_limits)
+    assert cap > HANDLE_TORQUE  # the unlatching torque is within what exploration may apply
+    w.reset()
+    zeros = [0.0] * 7
+    fastest = 0.0
+    for _ in range(500):
+        q, qd = w.robot.state()
+        _, ang = pb.calculateJacobian(
+            w.robot.body, w.robot.tool_link, [0, 0, 0], q.tolist(), zeros, zeros,
+            physicsClientId=w.client,
+        )  # fmt: skip
+        w.inner_step(np.asarray(ang).T @ handle_wrench(w, 0.0, cap)[3:], damping)
+        fastest = max(fastest, float(np.max(np.abs(qd) / w.robot.velocity_limits)))
+    assert not w.mechanism.latched
+    assert fastest < 1.0

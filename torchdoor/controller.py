@@ -30,7 +30,9 @@ class ControllerConfig:
 
     Attributes:
         kp: translational gain, Kp = kp * I (N per m/s); paper: 50.
-        ko: rotational gain, Ko = ko * I (N m per rad/s); paper: 50.
+        ko: rotational gain, Ko = ko * I (N m per rad/s); paper: 50. At a 20 Hz outer loop a
+            speed law on the damped wrist (a tool torque M turns it at ~M / D) is stable only
+            for ko below D (~1 N m s/rad with the wrist armature): 0.5.
         v_d: desired tool speed (m/s); unstated in the paper.
         omega_d: desired tool angular speed (rad/s); unstated.
         lam: bandwidth of the translational direction filter (5), per metre of motion.
@@ -39,21 +41,25 @@ class ControllerConfig:
         max_torque: norm cap of any commanded torque (N m).
         v_on, v_off: the tool counts as moving once its speed exceeds ``v_on`` for ``n_on``
             consecutive outer steps, and stops once below ``v_off`` for ``n_off`` steps (m/s).
-        gamma_on: weight of the angular speed (m/rad) in the moving test's speed.
+        gamma_on: weight of the angular speed (m/rad) in the moving test's speed, where the
+            controller applies torques (``torques``): a knob turned in place moves the tool
+            by no distance at all. Force-only controllers test the tool speed alone.
         null_stiffness: posture stiffness toward the preferred pose (N m/rad).
         null_damping: posture damping (N m s/rad).
         pinv_damping: damping of the pseudo-inverse in the null-space projector.
         torques: let the controller apply torques (11) too (otherwise forces only, as in the
-            paper's experiments).
+            paper's experiments). Tasks that learn torques (``learn_torques``) switch it on for
+            themselves (:func:`torchdoor.sim.rollout.run_rollouts`): what a mechanism needs is
+            a property of the mechanism, not a learner-wide setting.
         power_gate: count only motions the robot drives as "moving": the tool must move along
             the force applied in the previous outer step (F . v > 0). A handle springing back
             against the robot's push moves the tool against the force and is not amplified.
     """
 
     kp: float = 50.0
-    ko: float = 50.0
+    ko: float = 0.5
     v_d: float = 0.2
-    omega_d: float = 0.5
+    omega_d: float = 1.0
     lam: float = 100.0
     lam_o: float = 10.0
     max_force: float = 40.0
@@ -62,7 +68,7 @@ class ControllerConfig:
     v_off: float = 0.01
     n_on: int = 2
     n_off: int = 2
-    gamma_on: float = 0.0
+    gamma_on: float = 0.1
     null_stiffness: float = 5.0
     null_damping: float = 0.5
     pinv_damping: float = 1e-2
@@ -240,7 +246,8 @@ class OuterLoop:
         if cfg.power_gate and applied is not None:
             power = (applied[:, :3] * lin_vel).sum(-1) + (applied[:, 3:] * ang_vel).sum(-1)
             driven = power > 0
-        moving = self.detector.update(speed + cfg.gamma_on * ang_speed, driven)
+        test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
+        moving = self.detector.update(test_speed, driven)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         if cfg.torques:
             torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)

@@ -65,6 +65,7 @@ from torchdoor.sim.rollout import (
     FAULT_NONE,
     FAULT_NONFINITE,
     FAULT_VELOCITY,
+    safe_torque,
 )
 from torchdoor.sim.task import TaskSpec, load_task
 from torchdoor.sim.world import World
@@ -172,6 +173,15 @@ class DoorEnv(_EnvBase):
         self.max_steps = round(self.episode_length / self.outer_dt)
         self.max_force = float(cc.max_force)
         self.max_torque = float(cc.max_torque)
+        # the same inner loop as run_rollouts: the task's damping (and, for a task that learns
+        # torques, the wrist armature of its World and the torque cap the damped wrist allows)
+        damping = rc.damping_for(self.task.learn_torques)
+        self.world = World(self.task, self.cfg.physics)
+        if self.task.learn_torques:
+            self.max_torque = min(
+                self.max_torque,
+                safe_torque(np.asarray(damping), self.world.robot.velocity_limits),
+            )
         self.costs: CostConfig = self.cfg.costs
         self.v_d = float(cc.v_d)
         self.max_wrench = math.hypot(cc.max_force, cc.max_torque)
@@ -184,7 +194,6 @@ class DoorEnv(_EnvBase):
         n_act = 6 if self.learn_torques else 3
         high = np.array([self.max_force] * 3 + [self.max_torque] * (n_act - 3), dtype=np.float32)
         self.action_space = spaces.Box(-high, high, dtype=np.float32)
-        self.world = World(self.task, self.cfg.physics)
         self.kin = ArmKinematics()
         r = self.world.robot
         # finite observation bounds (observations are clipped to them): joint limits + 0.2 rad,
@@ -203,7 +212,7 @@ class DoorEnv(_EnvBase):
             self._obs_low.astype(np.float32), self._obs_high.astype(np.float32), dtype=np.float32
         )
         self.obs_names = OBS_NAMES + (MECHANISM_OBS_NAMES if self.observe_mechanism else ())
-        self._damping = list(rc.joint_damping)
+        self._damping = list(damping)
         self._lower = r.lower + rc.joint_limit_margin
         self._upper = r.upper - rc.joint_limit_margin
         self._vel_lim = r.velocity_limits * rc.velocity_factor

@@ -44,6 +44,9 @@ class RolloutConfig:
         outer_dt: outer loop period (s); paper: 0.05.
         learn_dt: learning-signal period (s); paper: 0.1.
         joint_damping: inner-loop damping D per joint (N m s/rad).
+        torque_joint_damping: D in tasks that learn torques, whose wrist carries
+            ``PhysicsSettings.wrist_armature``: the last joint is damped like the others, so
+            that a tool torque M turns it at most at about M / D (see :meth:`damping_for`).
         joint_limit_margin: a joint closer than this to its limit ends the roll-out (rad).
         velocity_factor: a joint faster than this times its limit ends the roll-out.
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
@@ -54,6 +57,7 @@ class RolloutConfig:
     outer_dt: float = 0.05
     learn_dt: float = 0.1
     joint_damping: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.04)
+    torque_joint_damping: tuple[float, ...] = (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.5)
     joint_limit_margin: float = 0.02
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
@@ -83,6 +87,16 @@ class RolloutConfig:
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")
         require(all(d >= 0 for d in self.joint_damping), "joint_damping", "must be >= 0")
+        require(len(self.torque_joint_damping) == 7, "torque_joint_damping", "needs 7 values")
+        require(
+            all(d >= 0 for d in self.torque_joint_damping),
+            "torque_joint_damping",
+            "must be >= 0",
+        )
+
+    def damping_for(self, learn_torques: bool) -> tuple[float, ...]:
+        """Inner-loop damping D (7,) N m s/rad of a task that does / does not learn torques."""
+        return self.torque_joint_damping if learn_torques else self.joint_damping
 
     @property
     def n_learn(self) -> int:
@@ -145,17 +159,26 @@ class PhysicsSettings:
         solver_iterations: constraint-solver iterations per step.
         gravity: m/s^2 along -z.
         grasp_max_force: force cap of the grasp constraint, N.
+        wrist_armature: reflected motor inertia (kg m^2) added to the last joint about its axis
+            in worlds of tasks that learn torques (``learn_torques``). The URDF's last link is
+            a 0.11 kg flange (8.8e-5 kg m^2 about its axis): with it, any inner-loop damping
+            above ~0.08 N m s/rad is unstable at 2 ms, and 0.3 N m spins the wrist to its
+            speed limit within milliseconds. A real LWR4 wrist carries a geared motor whose
+            reflected inertia is orders of magnitude larger; 0.005 kg m^2 is a conservative
+            share of it. Force-only tasks keep the URDF as it is (their results do not change).
     """
 
     dt: float = 0.002
     solver_iterations: int = 30
     gravity: float = 9.81
     grasp_max_force: float = 2000.0
+    wrist_armature: float = 0.005
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0 s")
         require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")
         require(self.grasp_max_force > 0, "grasp_max_force", "must be > 0 N")
+        require(self.wrist_armature >= 0, "wrist_armature", "must be >= 0 kg m^2")
 
 
 __all__ = [

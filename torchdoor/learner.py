@@ -35,6 +35,9 @@ class LearnerConfig:
     Attributes:
         rollouts: learning cycles per experiment (paper: 20).
         sigma2: initial exploration variance (N^2; the paper's "sigma^2 = 50 (N)").
+        sigma2_torque: exploration variance of the torque dimensions ((N m)^2), for tasks
+            that learn torques: a torque is not a force, and 50 (N m)^2 would spin the wrist.
+            The torque noise follows the same schedule (``decay``, ``grow``) as the force noise.
         decay: alpha, the variance factor per roll-out (paper: 0.97).
         decay_from: when an experiment's noise starts to decay: ``start`` (the paper: from the
             first roll-out) or ``found`` (from the first roll-out after one of its roll-outs
@@ -82,6 +85,7 @@ class LearnerConfig:
 
     rollouts: int = 20
     sigma2: float = 50.0
+    sigma2_torque: float = 0.09
     decay: float = 0.97
     decay_from: Literal["start", "found"] = "found"
     grow: float = 1.15
@@ -102,6 +106,7 @@ class LearnerConfig:
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
         require(self.sigma2 >= 0, "sigma2", "must be >= 0")
+        require(self.sigma2_torque >= 0, "sigma2_torque", "must be >= 0")
         require(0 < self.decay <= 1, "decay", "must be in (0, 1]")
         require(self.grow >= 1, "grow", "must be >= 1")
         require(self.grow_max >= 1, "grow_max", "must be >= 1")
@@ -241,6 +246,10 @@ class Learner:
                 wn = std * torch.randn(E, D, M, generator=self.generator)
             else:
                 tn = std * torch.randn(E, D, T, generator=self.generator)
+            if D > 3:  # torques: their own scale, the same schedule
+                ratio = math.sqrt(self.cfg.learner.sigma2_torque / self.cfg.learner.sigma2)
+                wn[:, 3:] *= ratio
+                tn[:, 3:] *= ratio
         return dataclasses.replace(
             self._greedy_plan(), time_noise=tn, weight_noise=wn, greedy=greedy
         )

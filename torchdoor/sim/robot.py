@@ -50,6 +50,24 @@ class Robot:
         )
         self._zeros = [0.0] * self.N_JOINTS
 
+    def add_armature(self, joint: int, inertia: float) -> None:
+        """Add a reflected motor inertia (kg m^2) to ``joint``'s link about the joint axis.
+
+        PyBullet has no armature; the link carries a thin-disk rotor instead: ``inertia``
+        about its own axis (the URDF puts every LWR4 joint axis on its link's local z) and half
+        of it about the two others, which keeps the tensor physical (``Ixx + Iyy >= Izz``, as
+        PyBullet's inverse dynamics demands). Gravity, and so the gravity compensation, does not
+        change (mass and centre of mass stay).
+        """
+        info = pb.getDynamicsInfo(self.body, joint, physicsClientId=self.client)
+        ixx, iyy, izz = info[2]
+        pb.changeDynamics(
+            self.body,
+            joint,
+            localInertiaDiagonal=[ixx + inertia / 2, iyy + inertia / 2, izz + inertia],
+            physicsClientId=self.client,
+        )
+
     def reset(self, q: np.ndarray) -> None:
         """Teleport to configuration ``q`` (7,) rad at rest."""
         for j, qj in zip(self.joints, q, strict=True):

@@ -9,6 +9,7 @@ each world. Signals are recorded at the learning rate ``learn_dt`` and returned 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -28,6 +29,24 @@ from torchdoor.interface import (  # the simulator side of the interface, re-exp
 )
 from torchdoor.kinematics import ArmKinematics, nullspace_projector
 from torchdoor.sim.world import World, inner_loop_law, step_worlds
+
+SAFE_SPEED_FRACTION = 0.9  # of each joint's speed limit
+
+
+def safe_torque(damping: np.ndarray, velocity_limits: np.ndarray) -> float:
+    """Largest tool torque (N m) that cannot drive any joint past ``0.9`` of its speed limit.
+
+    A tool torque M reaches joint j as ``(J_w^T M)_j``, at most ``|M|`` (a revolute joint's
+    angular Jacobian column is a unit axis), and a damped joint pushed by a constant torque
+    settles at ``tau_j / D_j`` (the armature-loaded wrist settles within ~10 ms). So
+    ``|M| <= 0.9 min_j D_j qdot_max,j`` keeps every joint below 0.9 of its limit whatever the
+    direction: exploration alone never trips the velocity fault.
+
+    Args:
+        damping: inner-loop damping D (7,) N m s/rad.
+        velocity_limits: joint speed limits (7,) rad/s.
+    """
+    return float(SAFE_SPEED_FRACTION * np.min(np.asarray(damping) * np.asarray(velocity_limits)))
 
 
 def run_rollouts(
@@ -58,6 +77,14 @@ def run_rollouts(
     task = worlds[0].task
     for w in worlds:
         w.reset()
+    damping = np.asarray(rollout.damping_for(task.learn_torques), dtype=float)
+    robot = worlds[0].robot
+    max_torque = controller.max_torque
+    if task.learn_torques:
+        # a task that learns torques gets the torque law (11) as its exploration process too,
+        # and every commanded torque is capped where the damped wrist turns below its limits
+        controller = dataclasses.replace(controller, torques=True)
+        max_torque = min(max_torque, safe_torque(damping, robot.velocity_limits))
     outer = OuterLoop(K, controller, rollout.outer_dt)
     agent = Agent(
         plan,
@@ -65,12 +92,10 @@ def run_rollouts(
         rollout.episode_length,
         rollout.learn_dt,
         controller.max_force,
-        controller.max_torque,
+        max_torque,
     )
-    damping = np.asarray(rollout.joint_damping, dtype=float)
     q_pref = np.stack([w.q_grasp for w in worlds])
     k_null, d_null = controller.null_stiffness, controller.null_damping
-    robot = worlds[0].robot
     lower = robot.lower + rollout.joint_limit_margin
     upper = robot.upper - rollout.joint_limit_margin
     vel_lim = robot.velocity_limits * rollout.velocity_factor
@@ -231,4 +256,5 @@ __all__ = [
     "RolloutConfig",
     "RolloutResult",
     "run_rollouts",
+    "safe_torque",
 ]
