@@ -25,7 +25,7 @@ PYBULLET_FREE = [
     "torchdoor.interface",
     "torchdoor.learner",
 ]
-COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report"}
+COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep"}
 
 
 def test_maths_interface_and_learner_import_without_pybullet() -> None:

@@ -1,0 +1,79 @@
+"""torchdoor.sweep: the grid, trial ids, the tables, and a real (tiny) sweep on a local Ray."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+import yaml
+
+from torchdoor.config import ConfigError
+from torchdoor.paths import TASKS_DIR
+from torchdoor.sweep import Trial, TrialResult, aggregate, main, parse_grid, plan_trials
+
+
+def test_grid_is_parsed_and_checked() -> None:
+    assert parse_grid(["learner.sigma2=30,50", "learner.h=5"]) == [
+        ("learner.sigma2", ["30", "50"]),
+        ("learner.h", ["5"]),
+    ]
+    for bad in (["learner.sigma2"], ["=1,2"], ["a=1", "a=2"]):
+        with pytest.raises(ConfigError, match="--grid"):
+            parse_grid(bad)
+
+
+def test_trials_are_the_cartesian_product_with_stable_distinct_ids() -> None:
+    grid = parse_grid(["learner.sigma2=30,50", "learner.h=5,10"])
+    trials = plan_trials(["door", "drawer"], [0, 1], grid, ["learner.decay=0.9"])
+    assert len(trials) == 2 * 2 * 2 * 2
+    ids = [t.trial_id for t in trials]
+    assert len(set(ids)) == len(ids)
+    assert ids == [t.trial_id for t in plan_trials(["door", "drawer"], [0, 1], grid,
+                                                   ["learner.decay=0.9"])]  # fmt: skip
+    assert all(i.startswith(("door-s", "drawer-s")) for i in ids)
+    with pytest.raises(ConfigError, match="sigmaa"):
+        plan_trials(["door"], [0], parse_grid(["learner.sigmaa=1"]), [])
+
+
+def test_aggregate_names_the_worst_task_per_setting() -> None:
+    def result(task: str, sigma: str, rtl: list[int | None]) -> TrialResult:
+        t = Trial(task, task, 0, (("learner.sigma2", sigma),))
+        return TrialResult(t, "done", {"rollouts_to_learn": rtl})
+
+    table = aggregate(
+        [
+            result("door", "30", [1, 2, 3, 2]),
+            result("drawer", "30", [1, None, 2, 2]),
+            result("door", "50", [4, 5, 6, 5]),
+            result("drawer", "50", [1, 1, 2, 1]),
+        ],
+        ["learner.sigma2"],
+    )
+    worst = table.split("| setting | worst task |")[1]
+    assert "| learner.sigma2=30 | drawer | 75 % |" in worst
+    assert "| learner.sigma2=50 | door | 100 % | 5.00 |" in worst
+
+
+@pytest.mark.slow
+def test_sweep_on_local_ray_records_failures_and_resumes(tmp_path: Path) -> None:
+    """door + a door out of reach, 1 x 1 each, on a local Ray: the reachable trial finishes,
+    the other is recorded as failed with its error (exit 1); a rerun skips the finished one."""
+    pytest.importorskip("ray")
+    far = yaml.safe_load((TASKS_DIR / "door.yaml").read_text())
+    far["position"] = [2.5, -0.62, 0.45]
+    far_path = tmp_path / "far_door.yaml"
+    far_path.write_text(yaml.safe_dump(far))
+    out = tmp_path / "sweep"
+    args = ["--tasks", "door", str(far_path), "--seeds", "0", "-e", "1", "-r", "1",
+            "--workers", "0", "--out", str(out), "--no-progress"]  # fmt: skip
+    assert main(args) == 1
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    by_task = {r["task"]: r for r in rows}
+    assert by_task["door"]["status"] == "done" and by_task["door"]["experiments"] == "1"
+    assert by_task["far_door"]["status"] == "failed" and by_task["far_door"]["error"]
+    assert (out / "trials").is_dir() and (out / "results.md").is_file()
+    assert len(list((out / "trials").glob("door-s0-*/summary.json"))) == 1
+    assert main(args) == 1  # the failed trial is tried again; the finished one is not
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert {r["task"]: r["node"] for r in rows}["door"] == "(earlier sweep)"

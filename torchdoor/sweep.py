@@ -1,0 +1,366 @@
+"""Sweeps on Ray: tasks × seeds × a settings grid, on one machine or a cluster.
+
+    python -m torchdoor.sweep --tasks door drawer configs/tasks/variants/ --seeds 0 1 2 \\
+        --grid learner.sigma2=30,50,80 --experiments 20 --rollouts 20 --out DIR [--address ADDR]
+
+The unit of work is a **trial**: one learning run (:func:`torchdoor.learn.run`) of one task at
+one seed with one point of the grid, executed as a Ray task that asks Ray for the CPUs it really
+uses (its simulation worker processes, ``--workers``, at least one), so a 2-core machine runs the
+right number at once and a cluster packs its nodes.
+
+* ``--tasks``: built-in names, task YAML paths, or folders of YAML files.
+* ``--grid key=v1,v2,...`` (repeatable): the cartesian product of every grid key's values; any
+  key ``--set`` accepts. ``--set key=value`` (repeatable): fixed overrides for every trial.
+* no ``--address``: a local Ray instance is started and stopped by the command;
+  ``--address auto`` or ``ray://host:port``: an existing cluster (``ray start --head``).
+
+Output in ``--out DIR``:
+
+* ``DIR/trials/<task>-s<seed>-<hash>/``: each trial's normal run folder (summary.json,
+  policy.pt, TensorBoard events): ``tensorboard --logdir DIR/trials`` compares them all;
+* ``DIR/results.csv``: one row per trial (task, seed, every grid key, success_rate, learned,
+  experiments, mean_rollouts_to_learn, wall_time_s, node, status, error);
+* ``DIR/results.md``: per task × setting, learned k / n with a 95 % Wilson interval and mean
+  roll-outs to learn with a 95 % t-interval; per setting, its worst task.
+
+Rerunning with the same ``--out`` skips trials whose summary.json exists (resume). A trial whose
+process or node dies is retried by Ray (``--retries``) and, if it keeps failing, recorded as
+failed with its error: the sweep finishes and says so (exit 1). Ctrl-C cancels the running
+trials, writes the tables of the finished ones and exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import itertools
+import json
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from torchdoor.config import ConfigError
+from torchdoor.stats import mean_interval, wilson
+
+RESULT_FIELDS = [
+    "success_rate",
+    "learned",
+    "experiments",
+    "mean_rollouts_to_learn",
+    "wall_time_s",
+    "node",
+    "status",
+    "error",
+]
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One learning run of the sweep: a task at a seed with one point of the grid."""
+
+    task: str  # built-in name or YAML path, as given
+    task_name: str
+    seed: int
+    grid: tuple[tuple[str, str], ...]  # (key, value) of every grid key, in --grid order
+    fixed: tuple[str, ...] = ()  # --set overrides shared by every trial
+
+    @property
+    def overrides(self) -> list[str]:
+        return [*self.fixed, *(f"{k}={v}" for k, v in self.grid)]
+
+    @property
+    def trial_id(self) -> str:
+        """``<task>-s<seed>-<hash>``: the hash names the task file, the settings and the grid."""
+        key = json.dumps([self.task, self.overrides], sort_keys=True)
+        return f"{self.task_name}-s{self.seed}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
+
+
+@dataclass
+class TrialResult:
+    trial: Trial
+    status: str  # "done", "skipped" (finished in an earlier sweep), "failed"
+    summary: dict[str, Any] = field(default_factory=dict)
+    node: str = ""
+    error: str = ""
+
+    def row(self) -> dict[str, Any]:
+        s = self.summary
+        learned = sum(r is not None for r in s.get("rollouts_to_learn", []))
+        row: dict[str, Any] = {"task": self.trial.task_name, "seed": self.trial.seed}
+        row.update(dict(self.trial.grid))
+        row.update(
+            {
+                "success_rate": s.get("success_rate", ""),
+                "learned": learned if s else "",
+                "experiments": s.get("experiments", ""),
+                "mean_rollouts_to_learn": s.get("mean_rollouts_to_learn", ""),
+                "wall_time_s": s.get("wall_time_s", ""),
+                "node": self.node,
+                "status": self.status,
+                "error": self.error,
+            }
+        )
+        return row
+
+
+# ---------------------------------------------------------------------------- planning
+def parse_grid(specs: list[str]) -> list[tuple[str, list[str]]]:
+    """``["learner.sigma2=30,50"]`` -> ``[("learner.sigma2", ["30", "50"])]`` (checked)."""
+    grid: list[tuple[str, list[str]]] = []
+    for spec in specs:
+        key, sep, values = spec.partition("=")
+        key = key.strip()
+        if not sep or not key or not values.strip():
+            raise ConfigError(f"expected key=v1,v2,... got {spec!r}", source="--grid")
+        if key in {k for k, _ in grid}:
+            raise ConfigError(f"{key} given twice", source="--grid")
+        grid.append((key, [v.strip() for v in values.split(",") if v.strip()]))
+    return grid
+
+
+def plan_trials(
+    tasks: list[str], seeds: list[int], grid: list[tuple[str, list[str]]], fixed: list[str]
+) -> list[Trial]:
+    """Every (task, grid point, seed), each checked to load (a bad key fails here, at once)."""
+    from torchdoor.learner import DEFAULT_CONFIG, load_config
+    from torchdoor.report import expand_tasks
+    from torchdoor.sim.task import load_task
+
+    names = [str(t) for t in expand_tasks(tasks)]
+    loaded = {t: load_task(t).name for t in names}
+    keys = [k for k, _ in grid]
+    points = list(itertools.product(*(vals for _, vals in grid))) if grid else [()]
+    trials = []
+    for point in points:
+        pairs = tuple(zip(keys, point, strict=True))
+        trial0 = Trial("", "", 0, pairs, tuple(fixed))
+        load_config(DEFAULT_CONFIG, trial0.overrides)  # validates every key and value
+        for task in names:
+            for seed in seeds:
+                trials.append(Trial(task, loaded[task], seed, pairs, tuple(fixed)))
+    return trials
+
+
+# ---------------------------------------------------------------------------- one trial
+def run_trial(trial: Trial, experiments: int, rollouts: int, workers: int, out: str) -> dict:
+    """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict."""
+    import socket
+
+    from torchdoor.learn import run
+    from torchdoor.learner import DEFAULT_CONFIG, load_config
+    from torchdoor.sim.task import load_task
+
+    config = load_config(DEFAULT_CONFIG, [*trial.overrides, f"learner.rollouts={rollouts}"])
+    logdir = Path(out) / "trials" / trial.trial_id
+    res = run(
+        load_task(trial.task),
+        config,
+        experiments,
+        workers,
+        trial.seed,
+        logdir,
+        progress=False,
+        tensorboard=True,
+    )
+    return {"summary": res.summary, "node": socket.gethostname()}
+
+
+def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
+    path = out / "trials" / trial.trial_id / "summary.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+# ---------------------------------------------------------------------------- execution
+def execute(
+    trials: list[Trial],
+    out: Path,
+    experiments: int,
+    rollouts: int,
+    workers: int,
+    address: str | None,
+    retries: int,
+    progress: bool = True,
+) -> list[TrialResult]:
+    """Run the unfinished trials on Ray; finished ones are read back. Results in trial order."""
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError(
+            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
+        ) from None
+    results: dict[Trial, TrialResult] = {}
+    todo = []
+    for t in trials:
+        s = finished(t, out)
+        if s is not None:
+            results[t] = TrialResult(t, "skipped", s, node="(earlier sweep)")
+        else:
+            todo.append(t)
+    if not todo:
+        return [results[t] for t in trials]
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        if address is None:
+            import os
+
+            kwargs["num_cpus"] = os.cpu_count() or 1
+        ray.init(address=address, **kwargs)
+    remote = ray.remote(run_trial).options(
+        num_cpus=max(1, workers), max_retries=retries, retry_exceptions=False
+    )
+    pending = {remote.remote(t, experiments, rollouts, workers, str(out)): t for t in todo}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
+    try:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            ref = ready[0]
+            t = pending.pop(ref)
+            try:
+                got = ray.get(ref)
+                results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
+            except Exception as exc:  # a trial that failed (after Ray's retries)
+                cause = getattr(exc, "cause", None) or exc
+                msg = str(cause).strip().splitlines()
+                results[t] = TrialResult(t, "failed", error=msg[-1] if msg else type(exc).__name__)
+            if bar is not None:
+                bar.update(1)
+    except KeyboardInterrupt:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if started_here:
+            ray.shutdown()
+    return [results[t] for t in trials]
+
+
+# ---------------------------------------------------------------------------- tables
+def write_csv(results: list[TrialResult], keys: list[str], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["task", "seed", *keys, *RESULT_FIELDS])
+        w.writeheader()
+        for r in results:
+            w.writerow(r.row())
+
+
+def aggregate(results: list[TrialResult], keys: list[str]) -> str:
+    """Markdown: per task × setting, learned k / n (Wilson) and roll-outs to learn (t);
+    then, per setting, the worst task (lowest learned fraction, then most roll-outs)."""
+
+    def setting(r: TrialResult) -> str:
+        return ", ".join(f"{k}={v}" for k, v in r.trial.grid) or "(shipped learn.yaml)"
+
+    cells: dict[tuple[str, str], list[TrialResult]] = {}
+    for r in results:
+        cells.setdefault((setting(r), r.trial.task_name), []).append(r)
+    lines = [
+        "| setting | task | trials | learned | 95 % CI | roll-outs to learn (95 % CI) | failed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    worst: dict[str, tuple[float, float, str]] = {}
+    for (sett, task), rs in cells.items():
+        ok = [r for r in rs if r.status != "failed"]
+        rtl = [x for r in ok for x in r.summary.get("rollouts_to_learn", [])]
+        learned = [float(x) for x in rtl if x is not None]
+        n, k = len(rtl), len(learned)
+        lo, hi = wilson(k, n) if n else (float("nan"), float("nan"))
+        m = statistics.fmean(learned) if learned else float("nan")
+        mlo, mhi = mean_interval(learned)
+        ci = f" ({mlo:.2f}–{mhi:.2f})" if len(learned) > 1 else ""
+        share = f"{100 * lo:.0f}–{100 * hi:.0f} %" if n else "–"
+        mean = f"{m:.2f}{ci}" if learned else "–"
+        lines.append(
+            f"| {sett} | {task} | {len(rs)} | {k}/{n} | {share} | {mean} | {len(rs) - len(ok)} |"
+        )
+        frac = k / n if n else 0.0
+        cur = worst.get(sett)
+        if cur is None or (frac, -m) < (cur[0], -cur[1]):
+            worst[sett] = (frac, m, task)
+    lines += [
+        "",
+        "| setting | worst task | learned | mean roll-outs to learn |",
+        "|---|---|---|---|",
+    ]
+    for sett, (frac, m, task) in worst.items():
+        lines.append(f"| {sett} | {task} | {100 * frac:.0f} % | {m:.2f} |".replace("nan", "–"))
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------- CLI
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m torchdoor.sweep",
+        description="Sweep tasks x seeds x a settings grid on Ray (local or a cluster).",
+    )
+    p.add_argument("--tasks", nargs="+", default=["door", "sliding_door", "cabinet_door",
+                                                  "drawer", "flap"])  # fmt: skip
+    p.add_argument("--seeds", type=int, nargs="+", default=[0])
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2")
+    p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("-e", "--experiments", type=int, default=20)
+    p.add_argument("-r", "--rollouts", type=int, default=20)
+    p.add_argument("--workers", type=int, default=1, help="simulation processes per trial")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--address", default=None, help="Ray cluster (auto, ray://...); none: local")
+    p.add_argument("--retries", type=int, default=2, help="Ray retries of a dead trial")
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    t0 = time.monotonic()
+    try:
+        if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
+            raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")
+        grid = parse_grid(args.grid)
+        trials = plan_trials(args.tasks, args.seeds, grid, args.fixed)
+        args.out.mkdir(parents=True, exist_ok=True)
+        keys = [k for k, _ in grid]
+        try:
+            results = execute(
+                trials,
+                args.out,
+                args.experiments,
+                args.rollouts,
+                args.workers,
+                args.address,
+                args.retries,
+                progress=not args.no_progress,
+            )
+        except KeyboardInterrupt:
+            done = [TrialResult(t, "done", s) for t in trials if (s := finished(t, args.out))]
+            write_csv(done, keys, args.out / "results.csv")
+            (args.out / "results.md").write_text(aggregate(done, keys))
+            print(f"\ninterrupted: {len(done)} finished trials in {args.out}", file=sys.stderr)
+            return 130
+    except (ConfigError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    write_csv(results, keys, args.out / "results.csv")
+    table = aggregate(results, keys)
+    (args.out / "results.md").write_text(table)
+    failed = [r for r in results if r.status == "failed"]
+    print(table)
+    print(
+        f"{len(results)} trials ({sum(r.status == 'skipped' for r in results)} from an earlier "
+        f"sweep, {len(failed)} failed) in {time.monotonic() - t0:.0f} s; tables in {args.out}"
+    )
+    for r in failed:
+        print(f"failed: {r.trial.trial_id}: {r.error}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
