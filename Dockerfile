@@ -1,8 +1,26 @@
-# torchdoor on CPU. The steps are the README's two commands.
+# torchdoor on CPU: the runtime (no dev extra), the main job as the default command.
+#   docker build -t torchdoor .
+#   docker run --rm -v "$PWD/runs:/home/torchdoor/runs" torchdoor            # main job
+#   docker run --rm torchdoor python -m torchdoor.learn --task drawer --seed 3
 FROM python:3.11-slim
+
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONUNBUFFERED=1
+# CPU-only torch from PyTorch's CPU wheel index (pip would otherwise pick the CUDA build)
+RUN pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu
+
 WORKDIR /opt/torchdoor
-COPY . .
-# README command 1 (install part); pybullet ships manylinux wheels, so no compiler is needed.
-RUN pip install --no-cache-dir torch==2.13.0 -e ".[dev]"
-# README command 2 is `python -m pytest`; the default command runs the main job.
+# the dependency layer: only pyproject.toml and an empty package, so editing code keeps it cached
+COPY pyproject.toml README.md ./
+RUN mkdir -p torchdoor/sim urdf configs/tasks/variants && touch torchdoor/__init__.py \
+    && pip install . && pip uninstall -y torchdoor && rm -rf torchdoor urdf configs build
+# the code and its data (urdf/, configs/ ship inside the package), without reinstalling deps
+COPY torchdoor ./torchdoor
+COPY urdf ./urdf
+COPY configs ./configs
+RUN pip install --no-deps . && rm -rf build
+
+RUN useradd --create-home torchdoor
+USER torchdoor
+WORKDIR /home/torchdoor
+VOLUME ["/home/torchdoor/runs"]
 CMD ["python", "-m", "torchdoor.learn"]
