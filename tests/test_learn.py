@@ -220,3 +220,13 @@ def test_unwritable_logdir_exits_2_naming_it(
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert len(err.splitlines()) == 1 and where in err and "cannot write" in err
+
+
+def test_a_runs_config_yaml_is_a_valid_config(tmp_path: Path) -> None:
+    """``--config RUN/config.yaml`` repeats the run's settings exactly."""
+    out = tmp_path / "run"
+    args = ["--experiments", "1", "--rollouts", "1", "--workers", "0", "--no-progress"]
+    assert main([*args, "--set", "learner.sigma2=33", "--logdir", str(out)]) == 0
+    again = load_config(out / "config.yaml")
+    assert again == load_config(overrides=["learner.sigma2=33", "learner.rollouts=1"])
+    assert main([*args, "--config", str(out / "config.yaml"), "--logdir", str(tmp_path / "b")]) == 0

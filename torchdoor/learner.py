@@ -500,8 +500,15 @@ DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
 def load_config(
     path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
 ) -> Config:
-    """Learner configuration from a YAML file plus ``key=value`` overrides."""
+    """Learner configuration from a YAML file plus ``key=value`` overrides.
+
+    The file is a settings file like ``configs/learn.yaml``, or a run folder's ``config.yaml``
+    (its ``config`` section is the full configuration the run used), so a run can be repeated
+    with ``--config RUN/config.yaml``.
+    """
     data: dict[str, Any] = load_yaml(path) if path is not None else {}
+    if isinstance(data.get("config"), dict) and "seed" in data:  # a run's config.yaml
+        data = data["config"]
     source = str(path) if path is not None else "<defaults>"
     if overrides:
         apply_overrides(data, overrides)
