@@ -230,3 +230,20 @@ def test_a_runs_config_yaml_is_a_valid_config(tmp_path: Path) -> None:
     again = load_config(out / "config.yaml")
     assert again == load_config(overrides=["learner.sigma2=33", "learner.rollouts=1"])
     assert main([*args, "--config", str(out / "config.yaml"), "--logdir", str(tmp_path / "b")]) == 0
+
+
+def test_print_config_shows_every_setting_with_its_meaning(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from torchdoor.config import to_dict
+    from torchdoor.learner import Config
+
+    assert main(["--print-config", "--set", "learner.sigma2=30"]) == 0
+    out = capsys.readouterr().out
+    for section, values in to_dict(Config()).items():
+        assert f"{section}:" in out
+        for key in values:
+            line = next(x for x in out.splitlines() if x.strip().startswith(f"{key}:"))
+            assert "#" in line and line.split("#", 1)[1].strip(), line
+    assert "sigma2: 30.0" in out
+    assert main(["--print-config", "--set", "learner.sigmaa=1"]) == 2

@@ -331,12 +331,75 @@ def build_parser() -> argparse.ArgumentParser:
         "--resume", type=Path, default=None, metavar="DIR", help="continue an interrupted run"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print every setting (after --config and --set) with its meaning, then exit",
+    )
     return p
+
+
+def _attribute_docs(cls: type) -> dict[str, str]:
+    """``name -> first sentence`` from the ``Attributes:`` section of a dataclass docstring."""
+    import inspect
+    import re
+
+    docs: dict[str, str] = {}
+    text = inspect.getdoc(cls) or ""
+    if "Attributes:" not in text:
+        return docs
+    current: list[str] = []
+    for line in text.split("Attributes:", 1)[1].splitlines():
+        m = re.match(r"^    (\w+(?:, \w+)*): (.*)$", line)
+        if m:
+            current = m.group(1).split(", ")
+            for n in current:
+                docs[n] = m.group(2).strip()
+        elif line.startswith("        ") and current:
+            for n in current:
+                if not docs[n].endswith("."):
+                    docs[n] += " " + line.strip()
+    return {k: v.split(". ")[0].rstrip(".") for k, v in docs.items()}
+
+
+def describe_config(config: Config) -> str:
+    """Every setting of ``config`` as YAML, each with the meaning ``configs/learn.yaml`` gives
+    it (units, the paper's value) or, for settings it does not list, its default."""
+    notes: dict[str, str] = {}
+    section = ""
+    for line in DEFAULT_CONFIG.read_text().splitlines():
+        body, _, comment = line.partition("#")
+        if body.strip().endswith(":") and not body.startswith(" "):
+            section = body.strip()[:-1]
+        elif body.startswith("  ") and ":" in body:
+            notes[f"{section}.{body.split(':')[0].strip()}"] = comment.strip()
+    defaults = to_dict(Config())
+    out = []
+    for name, values in to_dict(config).items():
+        meaning = _attribute_docs(type(getattr(config, name)))
+        out.append(f"{name}:")
+        for key, value in values.items():
+            note = notes.get(f"{name}.{key}") or (
+                f"{meaning.get(key, '')} (default {defaults[name][key]!r})".strip()
+            )
+            text = yaml.safe_dump({key: value}, default_flow_style=True).strip()[1:-1]
+            out.append(f"  {text:<40} # {note}")
+    return "\n".join(out)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
+    if args.print_config:
+        try:
+            overrides = list(args.overrides)
+            if args.rollouts is not None:
+                overrides.append(f"learner.rollouts={args.rollouts}")
+            print(describe_config(load_config(args.config, overrides)))
+            return 0
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     try:
         if args.resume is not None:
             saved = load_yaml(args.resume / "config.yaml")
