@@ -49,14 +49,13 @@ def _convert(value: Any, tp: Any, key: str, source: str | None) -> Any:
         non_none = [a for a in args if a is not type(None)]
         if len(non_none) == 1:  # Optional[X]: X's own error names the nested key and the reason
             return _convert(value, non_none[0], key, source)
-        errors = []
         for arg in args:
             if arg is type(None):
                 continue
             try:
                 return _convert(value, arg, key, source)
-            except ConfigError as exc:
-                errors.append(str(exc))
+            except ConfigError:
+                continue
         raise ConfigError(
             f"expected {' or '.join(_type_name(a) for a in args)}, got {value!r}",
             source=source,

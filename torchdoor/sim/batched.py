@@ -114,8 +114,6 @@ def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int, worker_id: in
                     conn.send(("ok", _result_to_numpy(result)))
                 except Exception:
                     conn.send(("error", traceback.format_exc()))
-            elif msg[0] == "ping":
-                conn.send(("pong", os.getpid()))
     except (EOFError, KeyboardInterrupt, BrokenPipeError):
         pass
     finally:

@@ -20,8 +20,6 @@ import pybullet as pb
 
 from torchdoor.sim.task import BodySpec, JointSpec, TaskSpec
 
-OPENING_FIRST_NAMES = ("opening", "handle")
-
 
 def _box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[float, float, float]:
     """Principal inertias of a solid box about its centre (kg m^2)."""

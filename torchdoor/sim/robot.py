@@ -86,12 +86,6 @@ class Robot:
             )
         )
 
-    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Joint-space mass matrix (7, 7) kg m^2."""
-        return np.asarray(
-            pb.calculateMassMatrix(self.body, q.tolist(), physicsClientId=self.client)
-        )
-
     def apply_torque(self, tau: np.ndarray) -> np.ndarray:
         """Command joint torques (7,) N m for the next step, clipped to the limits; returns them."""
         tau = np.clip(tau, -self.torque_limits, self.torque_limits)
