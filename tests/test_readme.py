@@ -25,6 +25,9 @@ def test_ci_installs_and_tests_like_the_readme() -> None:
     install = 'pip install torch==2.13.0 -e ".[dev]"'
     assert install in readme and install in ci
     assert "python -m pytest" in readme and "python -m pytest" in ci
+    # the image is the runtime: the same torch, CPU wheels, no dev extra, the main job
     docker = (ROOT / "Dockerfile").read_text()
-    assert install.replace("pip install", "pip install --no-cache-dir") in docker
+    assert "torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in docker
+    assert "[dev]" not in docker and "pip install --no-deps ." in docker
     assert '"python", "-m", "torchdoor.learn"' in docker
+    assert "USER torchdoor" in docker and "VOLUME" in docker
