@@ -72,8 +72,7 @@ def _learn(
     t0 = time.monotonic()
     error = None
     try:
-        while learner.rollout_index < cfg.learner.rollouts:
-            learner.cycle(sim)
+        learner.learn(sim)
     except Exception as exc:  # a fault that was not survived
         error = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
     wall = time.monotonic() - t0

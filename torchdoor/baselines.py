@@ -137,8 +137,7 @@ def run_learner(
     setup = SimSetup(spec, cfg.physics, cfg.rollout, cfg.controller, cfg.policy)
     first: int | None = None
     with BatchedSimulator(setup, 1, n_workers=n_workers) as sim:
-        while learner.rollout_index < budget:
-            rec = learner.cycle(sim)
+        for rec in learner.learn(sim, budget):
             ok = bool(rec.success[0]) and int(rec.fault[0]) == FAULT_NONE
             if first is None and ok:
                 first = rec.index + 1

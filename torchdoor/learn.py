@@ -26,7 +26,7 @@ import torch
 import yaml
 
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
-from torchdoor.learner import DEFAULT_CONFIG, Config, Learner, load_config
+from torchdoor.learner import DEFAULT_CONFIG, Config, CycleRecord, Learner, load_config
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
@@ -206,13 +206,14 @@ def run(
             from tqdm import tqdm
 
             bar = tqdm(total=total, initial=learner.rollout_index, desc=task.name, unit="roll-out")
-        while learner.rollout_index < total:
-            rec = learner.cycle(sim)
+
+        def log_cycle(rec: CycleRecord) -> None:
             if writer is not None:
                 monitor.log_cycle(writer, rec)
             for msg in monitor.fault_messages(rec):
                 log.warning(msg)
-            checkpoint()
+
+        def show(rec: CycleRecord) -> None:
             if bar is not None:
                 g = rec.greedy
                 bar.set_postfix(
@@ -220,6 +221,8 @@ def run(
                     cost=f"{rec.terminal_cost.mean():.1f}",
                 )
                 bar.update(1)
+
+        learner.learn(sim, total, on_cycle=[log_cycle, lambda _: checkpoint(), show])
     except (KeyboardInterrupt, _InterruptedError) as exc:
         interrupted = str(exc) or "SIGINT"
     finally:

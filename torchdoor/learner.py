@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Protocol
@@ -392,6 +392,25 @@ class Learner:
         if callback is not None:
             callback(rec)
         return rec
+
+    def learn(
+        self,
+        sim: Simulator,
+        rollouts: int | None = None,
+        on_cycle: Sequence[Callable[[CycleRecord], Any]] = (),
+    ) -> list[CycleRecord]:
+        """The training loop: cycles until ``rollouts`` (default ``learner.rollouts``) roll-outs
+        are done, calling every ``on_cycle`` hook (logging, checkpointing, progress, ...) after
+        each complete cycle, in order. Returns the records of the cycles run here. An exception
+        (Ctrl-C, a dead simulator) leaves the learner at the last complete cycle's hooks."""
+        total = self.cfg.learner.rollouts if rollouts is None else rollouts
+        done = []
+        while self.rollout_index < total:
+            rec = self.cycle(sim)
+            for hook in on_cycle:
+                hook(rec)
+            done.append(rec)
+        return done
 
     def _accept_or_keep(
         self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
