@@ -1,8 +1,9 @@
 """Baselines against torchdoor: success within budget, episodes to first success and to learned.
 
-Runs every method on the same tasks and seeds (see :mod:`torchdoor.baselines` for the methods and
-the definitions) and prints one markdown table: median [IQR] over seeds, ``>B`` where a seed did
-not get there within its budget B, and the ratio of median episodes-to-learned to torchdoor's.
+Runs every method on the same tasks and seeds (see `baselines_methods.py` beside it for the
+methods and the definitions) and prints one markdown table: median [IQR] over seeds, ``>B``
+where a seed did not get there within its budget B, and the ratio of median episodes-to-learned
+to torchdoor's.
 
     python benchmarks/baselines.py                                # door, seeds 0 1 2
     python benchmarks/baselines.py --tasks door drawer --seeds 0 1 2 3 4
@@ -24,8 +25,7 @@ import warnings
 from pathlib import Path
 
 import torch
-
-from torchdoor.baselines import METHODS, format_table, run_method, summarize
+from baselines_methods import METHODS, format_table, run_method, summarize  # beside this script
 
 DEFAULT_BUDGETS = {
     "torchdoor": 20,

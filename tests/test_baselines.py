@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import pytest
 
-from torchdoor.baselines import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+from baselines_methods import (
     SeedResult,
     format_table,
     learned_after,
@@ -17,6 +21,7 @@ from torchdoor.baselines import (
     run_sb3,
     summarize,
 )
+
 from torchdoor.learner import Config
 from torchdoor.sim.rollout import RolloutConfig
 

@@ -58,7 +58,7 @@ def test_library_modules_do_not_import_command_line_modules() -> None:
     offenders = {}
     for path in PACKAGE.rglob("*.py"):
         module = "torchdoor." + ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
-        if module in COMMANDS or module == "torchdoor.baselines":
+        if module in COMMANDS:
             continue
         bad = _imports(path) & COMMANDS
         if bad:

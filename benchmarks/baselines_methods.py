@@ -44,8 +44,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from torchdoor.learn import DEFAULT_CONFIG, load_config
-from torchdoor.learner import Config, Learner
+from torchdoor.learner import DEFAULT_CONFIG, Config, Learner, load_config
 from torchdoor.sim.batched import BatchedSimulator, SimSetup
 from torchdoor.sim.rollout import FAULT_NONE
 from torchdoor.sim.task import TaskSpec, load_task
