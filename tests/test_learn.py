@@ -116,6 +116,18 @@ def test_cli_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "controller.v_d" in capsys.readouterr().err
 
 
+def _assert_same_run(a_dir: Path, b_dir: Path) -> None:
+    """Two run folders hold the same summary (but the wall time) and the same weights."""
+    a = json.loads((a_dir / "summary.json").read_text())
+    b = json.loads((b_dir / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    wa = torch.load(a_dir / "policy.pt", weights_only=True)["weights"]
+    wb = torch.load(b_dir / "policy.pt", weights_only=True)["weights"]
+    assert torch.equal(wa, wb)
+
+
 def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     """2 roll-outs, then resumed to 3, equals 3 roll-outs straight (same seed)."""
     common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress"]
@@ -135,14 +147,7 @@ def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
         )
         == 0
     )
-    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
-    b = json.loads((tmp_path / "resumed" / "summary.json").read_text())
-    a.pop("wall_time_s")
-    b.pop("wall_time_s")
-    assert a == b
-    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
-    wb = torch.load(tmp_path / "resumed" / "policy.pt", weights_only=True)["weights"]
-    assert torch.equal(wa, wb)
+    _assert_same_run(tmp_path / "straight", tmp_path / "resumed")
 
 
 @pytest.mark.parametrize("interrupt_at", [3, 4], ids=["exploring", "evaluating"])
@@ -170,14 +175,7 @@ def test_interrupted_anywhere_then_resumed_is_exact(
     assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "cut")]) == 130
     monkeypatch.setattr(BatchedSimulator, "run", original)
     assert main(["--resume", str(tmp_path / "cut"), "--workers", "0", "--no-progress"]) == 0
-    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
-    b = json.loads((tmp_path / "cut" / "summary.json").read_text())
-    a.pop("wall_time_s")
-    b.pop("wall_time_s")
-    assert a == b
-    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
-    wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
-    assert torch.equal(wa, wb)
+    _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
 
 def test_learn_yaml_states_the_defaults() -> None:
