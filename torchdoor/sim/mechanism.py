@@ -172,6 +172,8 @@ class Mechanism:
             pb.changeDynamics(
                 self.body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
             )
+        self._threshold = task.latch.threshold  # read every step: plain floats
+        self._relatch_below = task.latch.relatch_below
         self.latched = True
         self.latch_enabled = True
         self.reset()
@@ -218,20 +220,16 @@ class Mechanism:
         s0, s1 = pb.getJointStates(body, self._joints, c)
         pos = (s0[0], s1[0])
         for j, k, rest in self._springs:
-            torque = -k * (pos[j] - rest)
             pb.setJointMotorControl2(
-                body, j, pb.TORQUE_CONTROL, 0.0, 0.0, torque, 0.1, 1.0, -1.0, c
+                body, j, pb.TORQUE_CONTROL, 0.0, 0.0, -k * (pos[j] - rest), 0.1, 1.0, -1.0, c
             )
         if not self.latch_enabled:
             return
         handle = pos[self.handle_joint]
         if self.latched:
-            if handle >= self.task.latch.threshold:
+            if handle >= self._threshold:
                 self._release_latch()
-        elif (
-            handle < self.task.latch.threshold
-            and pos[self.opening_joint] < self.task.latch.relatch_below
-        ):
+        elif handle < self._threshold and pos[self.opening_joint] < self._relatch_below:
             self._engage_latch(pos[self.opening_joint])
 
     def _engage_latch(self, opening: float) -> None:

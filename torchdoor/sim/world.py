@@ -101,6 +101,10 @@ class World:
             self.robot.add_armature(self.robot.joints[-1], self.physics.wrist_armature)
         self.mechanism = Mechanism(self.client, self.task, self._urdf_path)
         self.constraint = None
+        # what every physics step needs, bound once (the step runs ~10^5 times per roll-out)
+        self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
+        self._pre_step = self.mechanism.pre_step
+        self._dt = self.physics.dt
 
     def _finite(self) -> bool:
         tool, _ = self.robot.tool_pose()
@@ -241,14 +245,12 @@ class World:
 
     def step_torque(self, tau: list[float]) -> None:
         """Command arm torques (7,) N m for one step, update latch and springs, step once."""
-        r, c = self.robot, self.client
+        body, joints, z, c = self._arm
         # positional arguments: PyBullet's keyword parsing costs as much as the call
-        pb.setJointMotorControlArray(
-            r.body, r.joints, pb.TORQUE_CONTROL, r._zeros, r._zeros, tau, r._zeros, r._zeros, c
-        )
-        self.mechanism.pre_step()
+        pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, z, z, tau, z, z, c)
+        self._pre_step()
         pb.stepSimulation(c)
-        self.time += self.physics.dt
+        self.time += self._dt
 
     def inner_step(
         self,
@@ -354,21 +356,25 @@ def step_worlds(
         ``(q, qdot)`` (K, 7) read at the start of the last step.
     """
     limit = worlds[0].robot.torque_limits
+    lo = -limit
+    minimum, maximum = np.minimum, np.maximum
     zeros = worlds[0].robot._zeros
     arms = [(w.robot.body, w.robot.joints, w.client) for w in worlds]
+    steps = [w.step_torque for w in worlds]  # bound once: one attribute lookup per world per call
     get_states, inverse_dynamics = pb.getJointStates, pb.calculateInverseDynamics
     x = np.empty((len(worlds), 14))
     for _ in range(n_steps):
         rows, grav = [], []
         for body, joints, client in arms:
-            states = get_states(body, joints, client)
-            q = [s[0] for s in states]
+            # one C-level transpose of the 7 joint-state tuples: positions, velocities, ...
+            q, qd, _, _ = zip(*get_states(body, joints, client), strict=True)
             grav.append(inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
-            rows.append(q + [s[1] for s in states])
+            rows.append(q + qd)
         x = np.array(rows)
-        tau = np.clip(bias + (gain * x[:, None, :]).sum(-1) + grav, -limit, limit)
-        for w, t in zip(worlds, tau.tolist(), strict=True):
-            w.step_torque(t)
+        # the clip as two ufuncs: bit-identical to np.clip, without its Python-level wrapper
+        tau = minimum(maximum(bias + (gain * x[:, None, :]).sum(-1) + grav, lo), limit)
+        for step, t in zip(steps, tau.tolist(), strict=True):
+            step(t)
     return x[:, :7], x[:, 7:]
 
 
