@@ -24,13 +24,25 @@ def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Pat
     table = (out / "paper_table.md").read_text()
     assert "| door | " in table and "seeds [0, 1]" in table
     assert (out / "fig_learned_fraction.png").stat().st_size > 1000
-    for seed in (0, 1):
-        s = json.loads((out / "runs" / f"door-s{seed}" / "summary.json").read_text())
+    # the sweep's layout and tables: one trial folder per seed, results.csv / results.md
+    trials = sorted((out / "trials").iterdir())
+    assert [t.name.split("-")[:2] for t in trials] == [["door", "s0"], ["door", "s1"]]
+    for seed, folder in enumerate(trials):
+        s = json.loads((folder / "summary.json").read_text())
         assert s["seed"] == seed and len(s["outcomes"]) == 1
-    # a second call with the same protocol reuses both runs (no summary is rewritten)
-    stamp = (out / "runs" / "door-s0" / "summary.json").stat().st_mtime_ns
+        assert len(s["terminal_cost"]) == 1 and len(s["terminal_cost"][0]) == 1  # R x E
+    csv_rows = (out / "results.csv").read_text().splitlines()
+    assert len(csv_rows) == 3 and csv_rows[0].startswith("task,seed,")
+    assert "| door |" in (out / "results.md").read_text()
+    for fig in ("fig2_terminal_cost.png", "fig4_force_profiles.png"):
+        assert (out / fig).stat().st_size > 1000
+    # a second call with the same protocol reuses both trials (no summary is rewritten)
+    stamp = (trials[0] / "summary.json").stat().st_mtime_ns
     assert main([*args, "--workers", "0", "--out", str(out)]) == 0
-    assert (out / "runs" / "door-s0" / "summary.json").stat().st_mtime_ns == stamp
+    assert (trials[0] / "summary.json").stat().st_mtime_ns == stamp
+    # another protocol (2 roll-outs) makes other trials, beside the first two
+    assert main([*args[:-1], "2", "--workers", "0", "--out", str(out)]) == 0
+    assert len(list((out / "trials").iterdir())) == 4
 
 
 def test_report_rejects_an_empty_task_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -38,3 +50,25 @@ def test_report_rejects_an_empty_task_folder(tmp_path: Path, capsys: pytest.Capt
     empty.mkdir()
     assert main(["--tasks", str(empty), "--out", str(tmp_path / "o")]) == 2
     assert "no *.yaml task files" in capsys.readouterr().err
+
+
+def test_report_records_a_failing_trial_and_tables_the_others(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """In-process trials (no Ray): a mechanism the arm cannot reach fails its trial with the
+    grasp error; the report still tables the task that ran and exits 1."""
+    from torchdoor.paths import TASKS_DIR
+
+    far = tmp_path / "far_door.yaml"  # the door moved 3 m in front of the robot
+    lines = (TASKS_DIR / "door.yaml").read_text().splitlines()
+    far.write_text(
+        "\n".join("position: [3.0, 0.0, 0.9]" if ln.startswith("position:") else ln for ln in lines)
+    )
+    out = tmp_path / "rep"
+    args = ["--tasks", "door", str(far), "--experiments", "1", "--rollouts", "1", "--workers", "0"]
+    assert main([*args, "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "failed: far_door-s0-" in err and "cannot reach the grip point" in err
+    rows = json.loads((out / "paper_table.json").read_text())
+    assert [r["task"] for r in rows] == ["door"]
+    assert "failed" in (out / "results.csv").read_text()

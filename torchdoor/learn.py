@@ -78,6 +78,14 @@ def summarize(
             miss_kind(r, greedy[:, e].tolist(), explore[:, e].tolist()) for e, r in enumerate(rtl)
         ],
         "exploration_faults": int(sum(int((h.fault != 0).sum()) for h in learner.history)),
+        # Fig. 2's data: terminal cost (22) of every exploration roll-out (R lists of E) and of
+        # every greedy evaluation (one list of E per entry of greedy_evaluated_after)
+        "terminal_cost": [[round(float(c), 4) for c in h.terminal_cost] for h in learner.history],
+        "greedy_terminal_cost": [
+            [round(float(c), 4) for c in h.greedy["terminal_cost"]]
+            for h in learner.history
+            if h.greedy is not None
+        ],
         "wall_time_s": round(wall_time, 3),
     }
 

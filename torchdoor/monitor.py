@@ -69,45 +69,60 @@ def fault_messages(rec: CycleRecord) -> list[str]:
     return out
 
 
+def draw_costs(
+    ax: plt.Axes, costs: Tensor, greedy_x: Tensor | None, greedy: Tensor | None, title: str
+) -> None:
+    """Fig. 2 into ``ax``: exploration terminal cost (R, E) over roll-outs (mean and std over
+    experiments) and, if given, the greedy evaluations' mean (G, E) at roll-outs ``greedy_x``."""
+    x = torch.arange(1, costs.shape[0] + 1)
+    mean, std = costs.mean(1), costs.std(1, unbiased=False)
+    ax.plot(x, mean, color="tab:red", label="exploration (mean)")
+    ax.fill_between(x, mean - std, mean + std, color="tab:red", alpha=0.25, label="± std")
+    if greedy is not None and greedy_x is not None and len(greedy_x):
+        ax.plot(greedy_x, greedy.mean(1), color="tab:blue", ls="--", label="greedy (mean)")
+    ax.set_xlabel("roll-out")
+    ax.set_title(title)
+
+
 def cost_figure(history: list[CycleRecord], title: str) -> plt.Figure:
     """Fig. 2 of the paper: terminal cost over roll-outs, mean and std over experiments."""
     costs = torch.stack([h.terminal_cost for h in history])  # (R, E)
-    x = torch.arange(1, costs.shape[0] + 1)
-    mean, std = costs.mean(1), costs.std(1, unbiased=False)
-    fig, ax = plt.subplots(figsize=(5, 3.2))
-    ax.plot(x, mean, color="tab:red", label="exploration (mean)")
-    ax.fill_between(x, mean - std, mean + std, color="tab:red", alpha=0.25, label="± std")
     greedy = [h.greedy["terminal_cost"] for h in history if h.greedy is not None]
-    if greedy:
-        gx = torch.tensor([h.index + 1 for h in history if h.greedy is not None])
-        g = torch.stack(greedy)
-        ax.plot(gx, g.mean(1), color="tab:blue", ls="--", label="greedy (mean)")
-    ax.set_xlabel("roll-out")
+    gx = torch.tensor([h.index + 1 for h in history if h.greedy is not None])
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    draw_costs(ax, costs, gx, torch.stack(greedy) if greedy else None, title)
     ax.set_ylabel("terminal cost")
-    ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
-def force_figure(weights: Tensor, basis: Any, episode_length: float, title: str) -> plt.Figure:
-    """Fig. 4 of the paper: learned force profiles over the phase's time, mean and std (E)."""
+def draw_forces(
+    axes: list[plt.Axes], weights: Tensor, basis: Any, episode_length: float, title: str
+) -> None:
+    """Fig. 4 into one axes per dimension: learned profiles (E, D, M) over the phase's time,
+    mean and std over experiments."""
     T = 200
     t = torch.linspace(0, episode_length, T)
     s = torch.exp(-basis.alpha_s * t / episode_length)
     with torch.no_grad():
         f = basis.evaluate(weights, s, grid=True)  # (E, D, T)
-    D = f.shape[1]
-    fig, axes = plt.subplots(D, 1, figsize=(5, 1.4 * D + 0.6), sharex=True)
-    axes = [axes] if D == 1 else list(axes)
-    for d, ax in enumerate(axes):
+    for d, ax in enumerate(axes[: f.shape[1]]):
         mean, std = f[:, d].mean(0), f[:, d].std(0, unbiased=False)
         ax.plot(t, mean, color="tab:red")
         ax.fill_between(t, mean - std, mean + std, color="tab:red", alpha=0.25)
         unit = "N" if d < 3 else "N m"
         ax.set_ylabel(f"{'F' if d < 3 else 'M'}{AXES[d][-1]} ({unit})")
-    axes[-1].set_xlabel("time at nominal phase (s)")
     axes[0].set_title(title)
+
+
+def force_figure(weights: Tensor, basis: Any, episode_length: float, title: str) -> plt.Figure:
+    """Fig. 4 of the paper: learned force profiles over the phase's time, mean and std (E)."""
+    D = weights.shape[1]
+    fig, axes = plt.subplots(D, 1, figsize=(5, 1.4 * D + 0.6), sharex=True)
+    axes = [axes] if D == 1 else list(axes)
+    draw_forces(axes, weights, basis, episode_length, title)
+    axes[-1].set_xlabel("time at nominal phase (s)")
     fig.tight_layout()
     return fig
 

@@ -1,11 +1,15 @@
 """``python -m torchdoor.report``: the paper's protocol over tasks and seeds, with statistics.
 
-Runs every task (default: the five of ``configs/tasks``; or names, YAML files and folders of YAML
-files given to ``--tasks``) at every seed of ``--seeds`` with E experiments x R roll-outs and one
-set of learner settings, and writes to ``--out`` (default ``reports/``):
+A preset of :mod:`torchdoor.sweep`: the same trials (one learning run per task and seed, one set
+of learner settings), the same folders and tables, plus the paper's table and figures. Runs every
+task (default: the shipped tasks, the paper's five first; or names, YAML files and folders of
+YAML files given to ``--tasks``) at every seed of ``--seeds`` with E experiments x R roll-outs,
+and writes to ``--out`` (default ``reports/``):
 
-* ``runs/<task>-s<seed>/`` — each run's folder (summary.json, policy.pt, TensorBoard events); a
-  rerun with the same ``--out`` reuses every run whose summary.json matches the protocol;
+* ``trials/<task>-s<seed>-<hash>/`` — each run's folder (summary.json, policy.pt, TensorBoard
+  events); a rerun with the same ``--out`` reuses every trial whose task, settings and protocol
+  are unchanged (the hash names them);
+* ``results.csv`` / ``results.md`` — the sweep's tables (one row per trial; per task);
 * ``paper_table.md`` / ``.json`` — per task: learned k / n with its 95 % Wilson interval, mean
   roll-outs to learn with its 95 % t-interval, the 90th percentile (an experiment that never
   learned counts as > R), the misses by kind (never opened / opened, not learned / learned,
@@ -13,10 +17,12 @@ set of learner settings, and writes to ``--out`` (default ``reports/``):
 * ``fig_learned_fraction.png`` — the fraction of experiments learned after each roll-out, one
   curve per task, the paper's ~6 / ~10 marked;
 * ``fig2_terminal_cost.png`` / ``fig4_force_profiles.png`` — the paper's Fig. 2 and Fig. 4 for
-  the first seed (from runs made by this invocation).
+  the first seed, one panel per task, from its trials' summary.json and policy.pt.
 
-"Learned" is the README's definition: the greedy policy succeeds after that roll-out and in
-every greedy evaluation after it.
+Without ``--address`` the trials run one after the other in this process (no Ray needed); with
+``--address auto`` or ``ray://host:port`` they run as Ray tasks on that cluster, exactly as
+``torchdoor.sweep`` runs them. "Learned" is the README's definition: the greedy policy succeeds
+after that roll-out and in every greedy evaluation after it.
 """
 
 from __future__ import annotations
@@ -35,31 +41,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import torch
 
-from torchdoor.config import ConfigError, to_dict
-from torchdoor.learn import DEFAULT_CONFIG, RunResult, load_config, run
-from torchdoor.sim.task import TaskSpec, builtin_tasks, load_task
+from torchdoor import monitor
+from torchdoor.config import ConfigError
+from torchdoor.learner import DEFAULT_CONFIG, Config
 from torchdoor.stats import MISS_KINDS, mean_interval, percentile, wilson
+from torchdoor.storage import load_tensors
+from torchdoor.sweep import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
 
 PAPER = {"drawer": ("100 %", 10.0)}
 PAPER_DEFAULT = ("100 %", 6.0)
-ORDER = ["door", "sliding_door", "cabinet_door", "drawer", "flap"]
 
-
-def expand_tasks(items: list[str] | None) -> list[str]:
-    """Task arguments -> task names or file paths (folders give their ``*.yaml`` files)."""
-    if not items:
-        return sorted(builtin_tasks(), key=lambda n: ORDER.index(n) if n in ORDER else len(ORDER))
-    out: list[str] = []
-    for item in items:
-        path = Path(item)
-        if path.is_dir():
-            files = sorted(path.glob("*.yaml"))
-            if not files:
-                raise ConfigError("folder holds no *.yaml task files", source=item)
-            out += [str(f) for f in files]
-        else:
-            out.append(item)
-    return out
+__all__ = ["main", "markdown", "paper_figures", "task_rows"]
 
 
 def task_rows(summaries: dict[str, list[dict[str, Any]]], R: int) -> list[dict[str, Any]]:
@@ -139,21 +131,13 @@ def learned_fraction_figure(summaries: dict[str, list[dict[str, Any]]], R: int, 
     plt.close(fig)
 
 
-def _reusable(summary_path: Path, protocol: dict[str, Any]) -> dict[str, Any] | None:
-    if not summary_path.is_file():
-        return None
-    s = json.loads(summary_path.read_text())
-    done = s.get("protocol") == protocol and s.get("rollouts") == protocol["rollouts"]
-    return s if done and "outcomes" in s else None
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m torchdoor.report", description=__doc__.split("\n")[0]
     )
     p.add_argument("--experiments", type=int, default=20)
     p.add_argument("--rollouts", type=int, default=20)
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--workers", type=int, default=2, help="simulation processes per trial")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds [0]")
     p.add_argument(
         "--tasks", nargs="+", default=None, help="task names, YAML files or folders (default: all)"
@@ -161,94 +145,108 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", type=Path, default=Path("reports"))
+    p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
+    p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     try:
-        config = load_config(args.config, [*args.overrides, f"learner.rollouts={args.rollouts}"])
-        tasks: list[TaskSpec] = [load_task(n) for n in expand_tasks(args.tasks)]
-    except ConfigError as exc:
+        if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
+            raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")
+        trials = plan_trials(
+            args.tasks,
+            args.seeds,
+            [],
+            args.overrides,
+            args.experiments,
+            args.rollouts,
+            None if args.config == DEFAULT_CONFIG else args.config,
+        )
+        config = trials[0].load_config()
+        args.out.mkdir(parents=True, exist_ok=True)
+        t0 = time.monotonic()
+        results = execute(
+            trials,
+            args.out,
+            args.workers,
+            args.address,
+            progress=not args.no_progress,
+            use_ray=args.address is not None,
+        )
+    except (ConfigError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    protocol = {
-        "experiments": args.experiments,
-        "rollouts": args.rollouts,
-        "config": to_dict(config),
-    }
-    args.out.mkdir(parents=True, exist_ok=True)
-    t0 = time.monotonic()
-    summaries: dict[str, list[dict[str, Any]]] = {}
-    first: dict[str, RunResult] = {}
-    for task in tasks:
-        for seed in args.seeds:
-            logdir = args.out / "runs" / f"{task.name}-s{seed}"
-            summary = _reusable(logdir / "summary.json", protocol)
-            if summary is None:
-                res = run(task, config, args.experiments, args.workers, seed, logdir)
-                summary = {**res.summary, "protocol": protocol}
-                (logdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-                if seed == args.seeds[0]:
-                    first[task.name] = res
-            summaries.setdefault(task.name, []).append(summary)
-            print(
-                f"{task.name} seed {seed}: {summary['success_rate'] * 100:.0f} % learned, "
-                f"{summary['mean_rollouts_to_learn']} roll-outs to learn",
-                flush=True,
-            )
     total = time.monotonic() - t0
+    write_csv(results, [], args.out / "results.csv")
+    (args.out / "results.md").write_text(aggregate(results, []))
+    summaries: dict[str, list[dict[str, Any]]] = {}
+    for r in results:
+        if r.status != "failed":
+            summaries.setdefault(r.trial.task_name, []).append(r.summary)
     rows = task_rows(summaries, args.rollouts)
+    overrides = " + " + " ".join(args.overrides) if args.overrides else ""
     text = (
         f"Protocol: {args.experiments} experiments x {args.rollouts} roll-outs per task and "
         f"seed, seeds {args.seeds}, {args.workers} worker processes, greedy evaluation after "
         f"every {config.learner.greedy_every} roll-out(s); one set of learner settings "
-        f"({args.config.name}{' + ' + ' '.join(args.overrides) if args.overrides else ''}) "
-        f"for every task.\n\n{markdown(rows, args.rollouts)}\n\n"
+        f"({args.config.name}{overrides}) for every task.\n\n{markdown(rows, args.rollouts)}\n\n"
         f"Wall time of this invocation: {total / 60:.1f} min.\n"
     )
     (args.out / "paper_table.md").write_text(text)
     (args.out / "paper_table.json").write_text(json.dumps(rows, indent=2) + "\n")
-    learned_fraction_figure(summaries, args.rollouts, args.out / "fig_learned_fraction.png")
-    if first:
-        _figures(first, config, args.out)
+    if summaries:
+        learned_fraction_figure(summaries, args.rollouts, args.out / "fig_learned_fraction.png")
+        first = [r for r in results if r.status != "failed" and r.trial.seed == args.seeds[0]]
+        paper_figures(first, config, args.out)
     print(text)
-    return 0
+    failed = [r for r in results if r.status == "failed"]
+    for r in failed:
+        print(f"failed: {r.trial.trial_id}: {r.error}", file=sys.stderr)
+    return 1 if failed else 0
 
 
-def _figures(results: dict[str, RunResult], config, out: Path) -> None:
-    n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 2.8), squeeze=False)
-    for ax, (name, res) in zip(axes[0], results.items(), strict=True):
-        h = res.learner.history
-        c = torch.stack([r.terminal_cost for r in h])
-        x = torch.arange(1, c.shape[0] + 1)
-        m, s = c.mean(1), c.std(1, unbiased=False)
-        ax.plot(x, m, color="tab:red")
-        ax.fill_between(x, m - s, m + s, color="tab:red", alpha=0.25)
-        ax.set_title(name)
-        ax.set_xlabel("roll-out")
-    axes[0][0].set_ylabel("terminal cost")
-    fig.tight_layout()
-    fig.savefig(out / "fig2_terminal_cost.png", dpi=120)
-    plt.close(fig)
-
-    T = 200
-    ep = config.rollout.episode_length
-    t = torch.linspace(0, ep, T)
-    fig, axes = plt.subplots(3, n, figsize=(3.2 * n, 5.5), squeeze=False, sharex=True)
-    for j, (name, res) in enumerate(results.items()):
-        basis = res.learner.basis
-        s = torch.exp(-basis.alpha_s * t / ep)
-        f = basis.evaluate(res.learner.policy_plan().weights, s, grid=True)
-        for d in range(3):
-            ax = axes[d][j]
-            m, sd = f[:, d].mean(0), f[:, d].std(0, unbiased=False)
-            ax.plot(t, m, color="tab:red")
-            ax.fill_between(t, m - sd, m + sd, color="tab:red", alpha=0.25)
-            if j == 0:
-                ax.set_ylabel(f"F{'xyz'[d]} (N)")
-        axes[0][j].set_title(name)
-        axes[2][j].set_xlabel("time at nominal phase (s)")
+def paper_figures(results: list[TrialResult], config: Config, out: Path) -> None:
+    """Fig. 2 and Fig. 4, one panel per trial, from the trials' summary.json and policy.pt."""
+    with_costs = [r for r in results if r.summary.get("terminal_cost")]
+    if with_costs:
+        fig, axes = plt.subplots(
+            1, len(with_costs), figsize=(3.2 * len(with_costs), 2.8), squeeze=False
+        )
+        for ax, r in zip(axes[0], with_costs, strict=True):
+            s = r.summary
+            greedy = s.get("greedy_terminal_cost") or None
+            monitor.draw_costs(
+                ax,
+                torch.tensor(s["terminal_cost"]),
+                torch.tensor(s["greedy_evaluated_after"]) if greedy else None,
+                torch.tensor(greedy) if greedy else None,
+                r.trial.task_name,
+            )
+        axes[0][0].set_ylabel("terminal cost")
+        axes[0][0].legend(fontsize=6)
+        fig.tight_layout()
+        fig.savefig(out / "fig2_terminal_cost.png", dpi=120)
+        plt.close(fig)
+    policies = [(r.trial, _policy_weights(out, r.trial)) for r in results]
+    policies = [(t, w) for t, w in policies if w is not None]
+    if not policies:
+        return
+    n, D = len(policies), max(w.shape[1] for _, w in policies)
+    fig, axes = plt.subplots(D, n, figsize=(3.2 * n, 1.8 * D + 0.4), squeeze=False, sharex=True)
+    for j, (trial, w) in enumerate(policies):
+        column = [axes[d][j] for d in range(D)]
+        monitor.draw_forces(
+            column, w, config.policy.basis(), config.rollout.episode_length, trial.task_name
+        )
+        for ax in column[w.shape[1] :]:
+            ax.set_visible(False)
+        column[-1].set_xlabel("time at nominal phase (s)")
     fig.tight_layout()
     fig.savefig(out / "fig4_force_profiles.png", dpi=120)
     plt.close(fig)
+
+
+def _policy_weights(out: Path, trial: Trial) -> torch.Tensor | None:
+    path = out / "trials" / trial.trial_id / "policy.pt"
+    return load_tensors(path)["weights"] if path.is_file() else None
 
 
 if __name__ == "__main__":

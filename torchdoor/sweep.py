@@ -67,6 +67,10 @@ class Trial:
     seed: int
     grid: tuple[tuple[str, str], ...]  # (key, value) of every grid key, in --grid order
     fixed: tuple[str, ...] = ()  # --set overrides shared by every trial
+    experiments: int = 20
+    rollouts: int = 20
+    config: str = ""  # learner settings YAML ("" = the shipped learn.yaml)
+    config_digest: str = ""  # sha1 of that file's text, so an edited file is a new trial
 
     @property
     def overrides(self) -> list[str]:
@@ -74,9 +78,20 @@ class Trial:
 
     @property
     def trial_id(self) -> str:
-        """``<task>-s<seed>-<hash>``: the hash names the task file, the settings and the grid."""
-        key = json.dumps([self.task, self.overrides], sort_keys=True)
+        """``<task>-s<seed>-<hash>``: the hash names the task file, the settings file and its
+        overrides, the grid point and the protocol (experiments x roll-outs)."""
+        key = json.dumps(
+            [self.task, self.overrides, self.experiments, self.rollouts, self.config_digest],
+            sort_keys=True,
+        )
         return f"{self.task_name}-s{self.seed}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
+
+    def load_config(self):  # -> torchdoor.learner.Config
+        """The trial's settings: its YAML (or the shipped one) + overrides + roll-outs."""
+        from torchdoor.learner import DEFAULT_CONFIG, load_config
+
+        path = Path(self.config) if self.config else DEFAULT_CONFIG
+        return load_config(path, [*self.overrides, f"learner.rollouts={self.rollouts}"])
 
 
 @dataclass
@@ -123,43 +138,54 @@ def parse_grid(specs: list[str]) -> list[tuple[str, list[str]]]:
 
 
 def plan_trials(
-    tasks: list[str], seeds: list[int], grid: list[tuple[str, list[str]]], fixed: list[str]
+    tasks: list[str],
+    seeds: list[int],
+    grid: list[tuple[str, list[str]]],
+    fixed: list[str],
+    experiments: int = 20,
+    rollouts: int = 20,
+    config: str | Path | None = None,
 ) -> list[Trial]:
-    """Every (task, grid point, seed), each checked to load (a bad key fails here, at once)."""
-    from torchdoor.learner import DEFAULT_CONFIG, load_config
-    from torchdoor.report import expand_tasks
-    from torchdoor.sim.task import load_task
+    """Every (task, grid point, seed), each checked to load (a bad key fails here, at once).
+
+    ``config`` is a learner settings YAML (default: the shipped ``learn.yaml``)."""
+    from torchdoor.sim.task import expand_tasks, load_task
 
     names = [str(t) for t in expand_tasks(tasks)]
     loaded = {t: load_task(t).name for t in names}
+    cfg_path, digest = "", ""
+    if config is not None:
+        cfg_path = str(config)
+        try:
+            digest = hashlib.sha1(Path(config).read_bytes()).hexdigest()[:12]
+        except OSError as exc:
+            raise ConfigError(f"cannot read it ({exc.strerror})", source=config) from None
     keys = [k for k, _ in grid]
     points = list(itertools.product(*(vals for _, vals in grid))) if grid else [()]
     trials = []
     for point in points:
         pairs = tuple(zip(keys, point, strict=True))
-        trial0 = Trial("", "", 0, pairs, tuple(fixed))
-        load_config(DEFAULT_CONFIG, trial0.overrides)  # validates every key and value
+        proto = (tuple(fixed), experiments, rollouts, cfg_path, digest)
+        Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
         for task in names:
             for seed in seeds:
-                trials.append(Trial(task, loaded[task], seed, pairs, tuple(fixed)))
+                trials.append(Trial(task, loaded[task], seed, pairs, *proto))
     return trials
 
 
 # ---------------------------------------------------------------------------- one trial
-def run_trial(trial: Trial, experiments: int, rollouts: int, workers: int, out: str) -> dict:
+def run_trial(trial: Trial, workers: int, out: str) -> dict:
     """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict."""
     import socket
 
     from torchdoor.learn import run
-    from torchdoor.learner import DEFAULT_CONFIG, load_config
     from torchdoor.sim.task import load_task
 
-    config = load_config(DEFAULT_CONFIG, [*trial.overrides, f"learner.rollouts={rollouts}"])
     logdir = Path(out) / "trials" / trial.trial_id
     res = run(
         load_task(trial.task),
-        config,
-        experiments,
+        trial.load_config(),
+        trial.experiments,
         workers,
         trial.seed,
         logdir,
@@ -178,20 +204,17 @@ def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
 def execute(
     trials: list[Trial],
     out: Path,
-    experiments: int,
-    rollouts: int,
     workers: int,
-    address: str | None,
-    retries: int,
+    address: str | None = None,
+    retries: int = 2,
     progress: bool = True,
+    use_ray: bool = True,
 ) -> list[TrialResult]:
-    """Run the unfinished trials on Ray; finished ones are read back. Results in trial order."""
-    try:
-        import ray
-    except ImportError:
-        raise ConfigError(
-            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
-        ) from None
+    """Run the unfinished trials; finished ones are read back. Results in trial order.
+
+    ``use_ray``: as Ray tasks (a local instance, or the cluster at ``address``); otherwise one
+    after the other in this process (no Ray needed). Either way a trial that raises is recorded
+    as failed with its error and the others go on; Ctrl-C propagates."""
     results: dict[Trial, TrialResult] = {}
     todo = []
     for t in trials:
@@ -202,6 +225,33 @@ def execute(
             todo.append(t)
     if not todo:
         return [results[t] for t in trials]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
+    if not use_ray:
+        try:
+            for t in todo:
+                try:
+                    got = run_trial(t, workers, str(out))
+                    results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
+                except (KeyboardInterrupt, ConfigError):
+                    raise
+                except Exception as exc:  # a trial that failed: recorded, the others go on
+                    results[t] = TrialResult(t, "failed", error=f"{type(exc).__name__}: {exc}")
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+        return [results[t] for t in trials]
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError(
+            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
+        ) from None
     started_here = not ray.is_initialized()
     if started_here:
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
@@ -213,12 +263,7 @@ def execute(
     remote = ray.remote(run_trial).options(
         num_cpus=max(1, workers), max_retries=retries, retry_exceptions=False
     )
-    pending = {remote.remote(t, experiments, rollouts, workers, str(out)): t for t in todo}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
+    pending = {remote.remote(t, workers, str(out)): t for t in todo}
     try:
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
@@ -325,15 +370,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
             raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")
         grid = parse_grid(args.grid)
-        trials = plan_trials(args.tasks, args.seeds, grid, args.fixed)
+        trials = plan_trials(
+            args.tasks, args.seeds, grid, args.fixed, args.experiments, args.rollouts
+        )
         args.out.mkdir(parents=True, exist_ok=True)
         keys = [k for k, _ in grid]
         try:
             results = execute(
                 trials,
                 args.out,
-                args.experiments,
-                args.rollouts,
                 args.workers,
                 args.address,
                 args.retries,

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from torchdoor.config import from_mapping, load_yaml, require
+from torchdoor.config import ConfigError, from_mapping, load_yaml, require
 from torchdoor.paths import TASKS_DIR
 
 Vec3 = tuple[float, float, float]
@@ -193,8 +193,6 @@ def task_path(name_or_path: str | Path) -> Path:
     candidate = TASKS_DIR / f"{name_or_path}.yaml"
     if not candidate.is_file():
         known = sorted(f.stem for f in TASKS_DIR.glob("*.yaml"))
-        from torchdoor.config import ConfigError
-
         raise ConfigError(
             f"unknown task '{name_or_path}'; built-in tasks: {', '.join(known)}, "
             "or give a path to a task YAML file",
@@ -211,6 +209,31 @@ def load_task(name_or_path: str | Path) -> TaskSpec:
     return from_mapping(TaskSpec, data, source=path)
 
 
+PAPER_TASKS = ("door", "sliding_door", "cabinet_door", "drawer", "flap")  # Sec. IV, in order
+
+
 def builtin_tasks() -> list[str]:
-    """Names of the task files shipped in ``configs/tasks``."""
-    return sorted(f.stem for f in TASKS_DIR.glob("*.yaml"))
+    """Names of the task files shipped in ``configs/tasks``: the paper's five in its order, then
+    the others alphabetically."""
+    names = sorted(f.stem for f in TASKS_DIR.glob("*.yaml"))
+    rank = {n: i for i, n in enumerate(PAPER_TASKS)}
+    return sorted(names, key=lambda n: (rank.get(n, len(rank)), n))
+
+
+def expand_tasks(items: list[str] | None) -> list[str]:
+    """Task arguments (names, YAML paths, folders) -> names or paths; a folder gives its
+    ``*.yaml`` files in name order, no argument the shipped tasks (:func:`builtin_tasks`).
+    Raises :class:`ConfigError` for a folder without task files."""
+    if not items:
+        return builtin_tasks()
+    out: list[str] = []
+    for item in items:
+        path = Path(item)
+        if path.is_dir():
+            files = sorted(path.glob("*.yaml"))
+            if not files:
+                raise ConfigError("folder holds no *.yaml task files", source=item)
+            out += [str(f) for f in files]
+        else:
+            out.append(item)
+    return out
