@@ -88,10 +88,15 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
         "explore/terminal_cost",
         "explore/sigma2",
         "greedy/success_rate",
-        "experiment_00/terminal_cost",
+        "per_experiment/e00_terminal_cost",
+        "explore/terminal_cost_p90",
     ):
         assert tag in tags
     assert len(acc.Scalars("explore/terminal_cost")) == 2
+    # one TensorBoard run: the HParams summaries sit in the run's own events (no nested run)
+    assert [p.name for p in out.iterdir() if p.is_dir()] == []
+    assert set(acc.PluginTagToContent("hparams")) >= {"_hparams_/experiment"}
+    assert "figures/terminal_cost" in acc.Tags()["images"]
     assert (out / "fig2_terminal_cost.png").stat().st_size > 0
     assert (out / "fig4_force_profiles.png").stat().st_size > 0
     # replay without a display writes a GIF of the greedy roll-out

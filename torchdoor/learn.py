@@ -218,6 +218,10 @@ def run(
         def log_cycle(rec: CycleRecord) -> None:
             if writer is not None:
                 monitor.log_cycle(writer, rec)
+                if (rec.index + 1) % monitor.FIGURE_EVERY == 0:  # figures while it learns
+                    monitor.log_figures(
+                        writer, learner, config.rollout.episode_length, task.name, rec.index + 1
+                    )
             for msg in monitor.fault_messages(rec):
                 log.warning(msg)
 
@@ -275,7 +279,7 @@ def run(
         metrics = {"hparam/success_rate": summary["success_rate"]}
         if summary["mean_rollouts_to_learn"] is not None:
             metrics["hparam/mean_rollouts_to_learn"] = summary["mean_rollouts_to_learn"]
-        writer.add_hparams(flat, metrics, run_name="hparams")
+        monitor.log_hparams(writer, flat, metrics, learner.rollout_index)
         writer.close()
     return RunResult(summary=summary, learner=learner, logdir=logdir)
 

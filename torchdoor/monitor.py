@@ -22,11 +22,17 @@ AXES = ("x", "y", "z", "rx", "ry", "rz")
 def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     """Scalars of one learning cycle, step = roll-out count (1-based).
 
-    Groups: ``explore/*`` and ``greedy/*`` (means over experiments), ``experiment_NN/*``.
+    Groups, in TensorBoard's (alphabetical) order: ``explore/*`` and ``greedy/*`` (means over
+    experiments; the terminal cost also as 10th/50th/90th percentiles and as a histogram over
+    experiments), then ``per_experiment/*`` (``eNN_<signal>``, one card per experiment).
     """
     step = rec.index + 1
     E = rec.terminal_cost.shape[0]
-    writer.add_scalar("explore/terminal_cost", rec.terminal_cost.mean().item(), step)
+    cost = rec.terminal_cost.float()
+    writer.add_scalar("explore/terminal_cost", cost.mean().item(), step)
+    for q in (10, 50, 90):
+        writer.add_scalar(f"explore/terminal_cost_p{q}", cost.quantile(q / 100).item(), step)
+    writer.add_histogram("explore/terminal_cost_over_experiments", cost, step)
     writer.add_scalar("explore/total_cost", rec.total_cost.mean().item(), step)
     writer.add_scalar("explore/opening", rec.opening.mean().item(), step)
     writer.add_scalar("explore/success_rate", rec.success.float().mean().item(), step)
@@ -35,10 +41,10 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     writer.add_scalar("explore/faults", (rec.fault != 0).sum().item(), step)
     writer.add_scalar("explore/sigma2", rec.sigma2, step)
     for e in range(E):
-        tag = f"experiment_{e:02d}"
-        writer.add_scalar(f"{tag}/terminal_cost", rec.terminal_cost[e].item(), step)
-        writer.add_scalar(f"{tag}/opening", rec.opening[e].item(), step)
-        writer.add_scalar(f"{tag}/time_to_open", rec.time_to_open[e].item(), step)
+        tag = f"per_experiment/e{e:02d}"
+        writer.add_scalar(f"{tag}_terminal_cost", rec.terminal_cost[e].item(), step)
+        writer.add_scalar(f"{tag}_opening", rec.opening[e].item(), step)
+        writer.add_scalar(f"{tag}_time_to_open", rec.time_to_open[e].item(), step)
     if rec.greedy is not None:
         g = rec.greedy
         writer.add_scalar("greedy/success_rate", g["success"].float().mean().item(), step)
@@ -47,9 +53,27 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
         writer.add_scalar("greedy/opening", g["opening"].mean().item(), step)
         writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
         for e in range(E):
-            tag = f"experiment_{e:02d}"
-            writer.add_scalar(f"{tag}/greedy_success", float(g["success"][e]), step)
-            writer.add_scalar(f"{tag}/greedy_terminal_cost", g["terminal_cost"][e].item(), step)
+            tag = f"per_experiment/e{e:02d}"
+            writer.add_scalar(f"{tag}_greedy_success", float(g["success"][e]), step)
+            writer.add_scalar(f"{tag}_greedy_terminal_cost", g["terminal_cost"][e].item(), step)
+
+
+def log_hparams(
+    writer: SummaryWriter, hparams: dict[str, Any], metrics: dict[str, float], step: int
+) -> None:
+    """The run's settings and results in TensorBoard's HParams tab, in this run itself.
+
+    ``SummaryWriter.add_hparams`` writes them into a nested run (a second entry per run in the
+    run list); writing its three summaries to this writer's own file keeps one entry.
+    """
+    from torch.utils.tensorboard.summary import hparams as hparams_summaries
+
+    experiment, start, end = hparams_summaries(hparams, metrics)
+    file_writer = writer._get_file_writer()
+    for summary in (experiment, start, end):
+        file_writer.add_summary(summary)
+    for key, value in metrics.items():
+        writer.add_scalar(key, value, step)
 
 
 def fault_messages(rec: CycleRecord) -> list[str]:
@@ -72,12 +96,15 @@ def fault_messages(rec: CycleRecord) -> list[str]:
 def draw_costs(
     ax: plt.Axes, costs: Tensor, greedy_x: Tensor | None, greedy: Tensor | None, title: str
 ) -> None:
-    """Fig. 2 into ``ax``: exploration terminal cost (R, E) over roll-outs (mean and std over
-    experiments) and, if given, the greedy evaluations' mean (G, E) at roll-outs ``greedy_x``."""
+    """Fig. 2 into ``ax``: exploration terminal cost (R, E) over roll-outs (mean over the
+    experiments, and the band between their 10th and 90th percentiles: a mean ± std band dips
+    below zero for a cost that cannot) and, if given, the greedy evaluations' mean (G, E) at
+    roll-outs ``greedy_x``."""
     x = torch.arange(1, costs.shape[0] + 1)
-    mean, std = costs.mean(1), costs.std(1, unbiased=False)
-    ax.plot(x, mean, color="tab:red", label="exploration (mean)")
-    ax.fill_between(x, mean - std, mean + std, color="tab:red", alpha=0.25, label="± std")
+    costs = costs.float()
+    lo, hi = costs.quantile(0.1, dim=1), costs.quantile(0.9, dim=1)  # a band costs stay inside
+    ax.plot(x, costs.mean(1), color="tab:red", label="exploration (mean)")
+    ax.fill_between(x, lo, hi, color="tab:red", alpha=0.25, label="10–90 % of experiments")
     if greedy is not None and greedy_x is not None and len(greedy_x):
         ax.plot(greedy_x, greedy.mean(1), color="tab:blue", ls="--", label="greedy (mean)")
     ax.set_xlabel("roll-out")
@@ -85,7 +112,7 @@ def draw_costs(
 
 
 def cost_figure(history: list[CycleRecord], title: str) -> plt.Figure:
-    """Fig. 2 of the paper: terminal cost over roll-outs, mean and std over experiments."""
+    """Fig. 2 of the paper: terminal cost over roll-outs, mean and 10–90 % band (experiments)."""
     costs = torch.stack([h.terminal_cost for h in history])  # (R, E)
     greedy = [h.greedy["terminal_cost"] for h in history if h.greedy is not None]
     gx = torch.tensor([h.index + 1 for h in history if h.greedy is not None])
@@ -125,6 +152,24 @@ def force_figure(weights: Tensor, basis: Any, episode_length: float, title: str)
     axes[-1].set_xlabel("time at nominal phase (s)")
     fig.tight_layout()
     return fig
+
+
+FIGURE_EVERY = 5  # roll-outs between the figures refreshed in TensorBoard during a run
+
+
+def log_figures(
+    writer: SummaryWriter, learner: Any, episode_length: float, name: str, step: int
+) -> None:
+    """Fig. 2 and Fig. 4 of the learning so far, to TensorBoard's Images tab at ``step``."""
+    if learner.history:
+        writer.add_figure(
+            "figures/terminal_cost", cost_figure(learner.history, f"{name}: terminal cost"), step
+        )
+    writer.add_figure(
+        "figures/force_profiles",
+        force_figure(learner.weights, learner.basis, episode_length, f"{name}: learned forces"),
+        step,
+    )
 
 
 def save_figure(
