@@ -30,8 +30,8 @@ controller:
   lam_o: 10.0           # direction filter (10) bandwidth, 1/rad
   max_force: 40.0       # N
   max_torque: 5.0       # N m
-  v_on: 0.02            # "moving" once faster than this for n_on outer steps (m/s)
-  v_off: 0.01           # "stopped" once slower than this for n_off outer steps (m/s)
+  v_on: 0.01            # "moving" once faster than this for n_on outer steps (m/s); 0.02 before
+  v_off: 0.005          # "stopped" once slower than this for n_off outer steps (m/s); 0.01 before
   n_on: 2
   n_off: 2
   gamma_on: 0.1         # m/rad of angular speed in the moving test, where the controller applies torques
@@ -52,6 +52,7 @@ policy:
   blend: add            # "switch" = Algorithm 1 as printed
   hold: accumulate      # "none" = Algorithm 1 as printed
   hold_min_travel: 0.01 # m of driven travel before a motion leaves its push behind
+  yield_to_motion: true # exploration never pushes against a motion the controller drives (false = the paper)
 rollout:
   episode_length: 6.0   # s
   dt: 0.002             # paper: inner loop 0.002 s

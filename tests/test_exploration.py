@@ -89,3 +89,54 @@ def test_safe_torque_bounds_every_joint_speed() -> None:
         m = rng.normal(size=3)
         m *= cap / np.linalg.norm(m)
         assert np.all(np.abs(axes @ m) / damping <= 0.9 * limits + 1e-12)
+
+
+def _agent_and_obs(yield_to_motion: bool, greedy: bool = False, moving: bool = True):
+    """One world whose learned profile is the constant force (-6, 2, 1) N, moving along +x."""
+    from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
+
+    M, T, L = 10, 60, 3
+    plan = RolloutPlan(
+        weights=torch.tensor([-6.0, 2.0, 1.0]).view(1, 3, 1).expand(1, 3, M).clone(),
+        time_noise=torch.zeros(1, 3, T),
+        weight_noise=torch.zeros(1, 3, M),
+        nu_table=torch.zeros(1, L, T),
+        s_table=torch.ones(1, L, T),
+        terminal_cost=torch.ones(1, L),
+        valid=torch.zeros(1, L, dtype=torch.bool),
+        greedy=greedy,
+    )
+    policy = PolicyConfig(yield_to_motion=yield_to_motion, hold="none")
+    agent = Agent(plan, policy, 6.0, 0.1, max_force=40.0, max_torque=5.0)
+    ctrl = torch.tensor([[5.0, 0.0, 0.0, 0.0, 0.0, 0.0]])  # the controller pushes along +x
+    obs = {
+        "speed": torch.tensor([0.05]),
+        "ang_speed": torch.tensor([0.0]),
+        "moving": torch.tensor([moving]),
+        "wrench": ctrl,
+        "direction": torch.tensor([[1.0, 0.0, 0.0]]),
+        "ang_direction": torch.zeros(1, 3),
+    }
+    return agent, obs
+
+
+def test_yield_to_motion_drops_only_the_push_against_a_driven_motion() -> None:
+    agent, obs = _agent_and_obs(True)
+    wrench, _, used = agent.act(0.0, obs, 0.05)
+    assert bool(used[0])
+    # the policy's -6 N along the motion is gone; across it (2, 1) N stays; + the controller
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([5.0, 2.0, 1.0]))
+    torch.testing.assert_close(agent.policy_wrench[0, :3], torch.tensor([0.0, 2.0, 1.0]))
+    # off: the policy's push against the motion is applied as it is (the paper)
+    agent, obs = _agent_and_obs(False)
+    wrench, _, _ = agent.act(0.0, obs, 0.05)
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))
+
+
+@pytest.mark.parametrize("greedy, moving", [(True, True), (False, False)])
+def test_yield_to_motion_leaves_greedy_and_still_roll_outs_alone(
+    greedy: bool, moving: bool
+) -> None:
+    agent, obs = _agent_and_obs(True, greedy=greedy, moving=moving)
+    wrench, _, _ = agent.act(0.0, obs, 0.05)
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([-6.0, 2.0, 1.0]))

@@ -51,6 +51,17 @@ class PolicyConfig:
             ``switch`` replaces it (Algorithm 1 as printed), ``add`` superposes it on the learned
             profile, so that each roll-out's encoded wrench is the policy plus the controller's
             correction and greedy roll-outs inherit what the controller added.
+        hold: what the controller's push leaves behind when a motion stops: ``none``,
+            ``last`` (its last push) or ``accumulate`` (the sum over the motions so far).
+        hold_min_travel: driven travel (m) a motion needs before it leaves its push behind.
+        explore_with_controller: the controller drives detected motions during exploration
+            (the paper); ``False`` explores with noise alone.
+        yield_to_motion: while the controller drives a detected motion, the policy's wrench
+            (learned profile plus noise) loses its component against that motion (along
+            ``-d`` of (5), and of (10) for learned torques); along and across it stays. So
+            exploration varies a motion but never stalls one that the controller has found,
+            and the encoded roll-out carries no push against it. Exploration only; a greedy
+            roll-out has no controller and is unaffected.
     """
 
     n_kernels: int = 10
@@ -66,6 +77,7 @@ class PolicyConfig:
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
     explore_with_controller: bool = True
+    yield_to_motion: bool = True
 
     def __post_init__(self) -> None:
         require(self.n_kernels >= 2, "n_kernels", "must be >= 2")
@@ -208,6 +220,18 @@ class Agent:
         self.s_prev = s_a
         return s_a
 
+    def _yield(self, wrench: Tensor, obs: dict[str, Tensor], moving: Tensor) -> Tensor:
+        """``wrench`` (K, 6) without its component against the motion where ``moving`` (K, 1)."""
+        parts = [(slice(0, 3), obs["direction"])]
+        if self.D == 6:
+            parts.append((slice(3, 6), obs["ang_direction"]))
+        out = wrench.clone()
+        for sl, d in parts:
+            along = (wrench[:, sl] * d).sum(-1, keepdim=True)  # d is unit (or zero)
+            against = moving & (along < 0)
+            out[:, sl] = wrench[:, sl] - torch.where(against, along, torch.zeros_like(along)) * d
+        return out
+
     def act(self, t: float, obs: dict[str, Tensor], dt: float) -> tuple[Tensor, Tensor, Tensor]:
         """Wrench (K, 6) for this outer step, the phase used (K,), and the controller flag (K,).
 
@@ -235,6 +259,15 @@ class Agent:
         if not self.plan.greedy and self.cfg.explore_with_controller:
             use_ctrl = obs["moving"]
             moving = use_ctrl.unsqueeze(-1)
+            if self.cfg.yield_to_motion:
+                wrench = self._yield(wrench, obs, moving)
+                self.policy_wrench = torch.cat(
+                    [
+                        clip_norm(wrench[:, :3], self.max_force),
+                        clip_norm(wrench[:, 3:], self.max_torque),
+                    ],
+                    dim=-1,
+                )
             ctrl = obs["wrench"]
             # a motion only leaves its push behind if it really went somewhere
             self.travel = torch.where(

@@ -64,8 +64,8 @@ class ControllerConfig:
     lam_o: float = 10.0
     max_force: float = 40.0
     max_torque: float = 5.0
-    v_on: float = 0.02
-    v_off: float = 0.01
+    v_on: float = 0.01
+    v_off: float = 0.005
     n_on: int = 2
     n_off: int = 2
     gamma_on: float = 0.1
@@ -229,7 +229,9 @@ class OuterLoop:
 
         Keys: ``lin_vel`` (B,3) m/s and ``ang_vel`` (B,3) rad/s (finite differences over ``dt``,
         (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
-        controller's [F; M] from (6) and (11) (M = 0 unless ``cfg.torques``).
+        controller's [F; M] from (6) and (11) (M = 0 unless ``cfg.torques``), ``direction`` and
+        ``ang_direction`` (B,3) the filtered unit directions of (5) and (10) (zero before any
+        motion).
         """
         if self.prev_pos is None:
             self.prev_pos, self.prev_quat = pos.clone(), q_wxyz.clone()
@@ -260,4 +262,6 @@ class OuterLoop:
             "ang_speed": ang_speed,
             "moving": moving,
             "wrench": torch.cat([force, torque], dim=-1),
+            "direction": self.d_p,
+            "ang_direction": self.d_o,
         }
