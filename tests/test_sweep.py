@@ -77,3 +77,44 @@ def test_sweep_on_local_ray_records_failures_and_resumes(tmp_path: Path) -> None
     assert main(args) == 1  # the failed trial is tried again; the finished one is not
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert {r["task"]: r["node"] for r in rows}["door"] == "(earlier sweep)"
+
+
+def test_search_space_is_checked_at_once(tmp_path: Path) -> None:
+    from torchdoor.search import load_space, score
+
+    good = tmp_path / "space.yaml"
+    good.write_text("learner.sigma2: {uniform: [30, 60]}\nlearner.decay: {choice: [0.95, 0.97]}\n")
+    assert load_space(good) == {
+        "learner.sigma2": ("uniform", [30, 60]),
+        "learner.decay": ("choice", [0.95, 0.97]),
+    }
+    for text, match in (
+        ("learner.sigmaa: {uniform: [30, 60]}\n", "sigmaa"),  # unknown key
+        ("learner.sigma2: {normal: [30, 60]}\n", "expected one of"),
+        ("learner.sigma2: {uniform: [60, 30]}\n", "low < high"),
+        ("controller.v_on: {loguniform: [0, 0.1]}\n", "low < high"),
+        ("learner.decay: {choice: [0.9, 2.0]}\n", "decay"),  # a value the settings refuse
+    ):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(ConfigError, match=match):
+            load_space(bad)
+    # worst-task success decides; roll-outs only break ties; never learned counts as R + 1
+    assert score(1.0, 6.0, 20) > score(0.95, 1.0, 20) > score(0.95, 2.0, 20)
+    assert score(0.0, float("inf"), 20) < score(0.0, 20.0, 20)
+
+
+def test_search_on_local_ray_tune_writes_one_row_per_setting(tmp_path: Path) -> None:
+    space = tmp_path / "space.yaml"
+    space.write_text("learner.sigma2: {uniform: [30, 60]}\n")
+    out = tmp_path / "search"
+    args = ["--tasks", "door", "drawer", "--seeds", "0", "-e", "1", "-r", "1", "--workers", "0"]
+    assert main([*args, "--search", str(space), "--samples", "2", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "search.csv").open()))
+    assert len(rows) == 2 and {r["status"] for r in rows} <= {"done", "stopped early"}
+    assert all(30 <= float(r["learner.sigma2"]) <= 60 for r in rows)
+    assert 0 <= float(rows[0]["worst_success"]) <= 1
+    assert float(rows[0]["score"]) >= float(rows[1]["score"])  # sorted, best first
+    # every evaluated (setting, task, seed) is a normal sweep trial folder
+    assert len(list((out / "trials").glob("*/summary.json"))) >= 3
+    assert "worst-task success" in (out / "search.md").read_text()

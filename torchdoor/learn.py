@@ -17,6 +17,7 @@ import json
 import logging
 import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -188,7 +189,10 @@ def run(
     def on_signal(signum: int, frame: Any) -> None:
         raise _InterruptedError(signal.Signals(signum).name)
 
-    old_term = signal.signal(signal.SIGTERM, on_signal)
+    # SIGTERM checkpoints like Ctrl-C; only the main thread may install handlers (a run inside
+    # a Ray Tune trial or another threaded host runs without, its host stops it)
+    in_main = threading.current_thread() is threading.main_thread()
+    old_term = signal.signal(signal.SIGTERM, on_signal) if in_main else None
     bar = None
     interrupted: str | None = None
     sim = BatchedSimulator(setup, experiments, n_workers=workers)
@@ -238,7 +242,8 @@ def run(
     except (KeyboardInterrupt, _InterruptedError) as exc:
         interrupted = str(exc) or "SIGINT"
     finally:
-        signal.signal(signal.SIGTERM, old_term)
+        if in_main:
+            signal.signal(signal.SIGTERM, old_term)
         if bar is not None:
             bar.close()
         sim.close()

@@ -23,6 +23,10 @@ Output in ``--out DIR``:
 * ``DIR/results.md``: per task × setting, learned k / n with a 95 % Wilson interval and mean
   roll-outs to learn with a 95 % t-interval; per setting, its worst task.
 
+``--search SPACE.yaml --samples N`` runs a settings search on Ray Tune instead of a grid
+(:mod:`torchdoor.search`): objective worst-task success, then mean roll-outs to learn, with
+early stopping of settings that trail on the first tasks.
+
 Rerunning with the same ``--out`` skips trials whose summary.json exists (resume). A trial whose
 process or node dies is retried by Ray (``--retries``) and, if it keeps failing, recorded as
 failed with its error: the sweep finishes and says so (exit 1). Ctrl-C cancels the running
@@ -360,7 +364,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--address", default=None, help="Ray cluster (auto, ray://...); none: local")
     p.add_argument("--retries", type=int, default=2, help="Ray retries of a dead trial")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--search", type=Path, metavar="SPACE.yaml", help="a Ray Tune settings search")
+    p.add_argument("--samples", type=int, default=8, help="settings sampled by --search [8]")
+    p.add_argument("--search-seed", type=int, default=0, help="seed of the search's sampler")
     return p
+
+
+def _search(args: argparse.Namespace) -> int:
+    from torchdoor.search import run_search
+
+    if args.grid:
+        raise ConfigError("--grid and --search exclude each other", source="args")
+    rows = run_search(
+        args.search,
+        args.samples,
+        args.tasks,
+        args.seeds,
+        args.fixed,
+        args.experiments,
+        args.rollouts,
+        args.workers,
+        args.out,
+        args.address,
+        args.search_seed,
+    )
+    print((args.out / "search.md").read_text())
+    failed = [r for r in rows if str(r["status"]).startswith("failed")]
+    print(f"{len(rows)} settings searched ({len(failed)} failed); tables in {args.out}")
+    return 1 if failed else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -369,6 +400,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
             raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")
+        if args.search is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+            return _search(args)
         grid = parse_grid(args.grid)
         trials = plan_trials(
             args.tasks, args.seeds, grid, args.fixed, args.experiments, args.rollouts
