@@ -132,6 +132,7 @@ def run_search(
     """Run the search; one row per sampled setting (sorted by score), also written to
     ``out/search.csv`` and ``out/search.md``."""
     from torchdoor.sim.task import expand_tasks, load_task
+    from torchdoor.sweep import ray_session
 
     space = load_space(space_path)
     names = [str(t) for t in expand_tasks(tasks)]
@@ -145,7 +146,6 @@ def run_search(
         "out": str(out.resolve()),
     }
     try:
-        import ray
         from ray import tune
         from ray.tune.schedulers import ASHAScheduler
         from ray.tune.search import BasicVariantGenerator
@@ -153,11 +153,7 @@ def run_search(
         raise ConfigError(
             "needs Ray Tune: pip install 'torchdoor[sweep]'", source="--search"
         ) from None
-    started_here = not ray.is_initialized()
-    if started_here:
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        ray.init(address=address, **kwargs)
-    try:
+    with ray_session(address):
         trainable = tune.with_resources(
             tune.with_parameters(_trainable, plan=plan), {"cpu": max(1, workers)}
         )
@@ -178,9 +174,6 @@ def run_search(
             ),
         )
         grid = tuner.fit()
-    finally:
-        if started_here:
-            ray.shutdown()
     rows = []
     for result in grid:
         if result.error is not None or not result.metrics:

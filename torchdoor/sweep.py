@@ -36,13 +36,16 @@ trials, writes the tables of the finished ones and exits 130.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import hashlib
 import itertools
 import json
+import os
 import statistics
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -205,6 +208,30 @@ def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
 
 
 # ---------------------------------------------------------------------------- execution
+@contextlib.contextmanager
+def ray_session(address: str | None) -> Iterator[Any]:
+    """The ``ray`` module, connected: to the cluster at ``address``, or to a local instance
+    (every CPU of this machine) started here and stopped on exit. An already initialised Ray
+    is used as it is."""
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError(
+            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
+        ) from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        if address is None:
+            kwargs["num_cpus"] = os.cpu_count() or 1
+        ray.init(address=address, **kwargs)
+    try:
+        yield ray
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
 def execute(
     trials: list[Trial],
     out: Path,
@@ -250,47 +277,33 @@ def execute(
             if bar is not None:
                 bar.close()
         return [results[t] for t in trials]
-    try:
-        import ray
-    except ImportError:
-        raise ConfigError(
-            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
-        ) from None
-    started_here = not ray.is_initialized()
-    if started_here:
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address is None:
-            import os
-
-            kwargs["num_cpus"] = os.cpu_count() or 1
-        ray.init(address=address, **kwargs)
-    remote = ray.remote(run_trial).options(
-        num_cpus=max(1, workers), max_retries=retries, retry_exceptions=False
-    )
-    pending = {remote.remote(t, workers, str(out)): t for t in todo}
-    try:
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            ref = ready[0]
-            t = pending.pop(ref)
-            try:
-                got = ray.get(ref)
-                results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
-            except Exception as exc:  # a trial that failed (after Ray's retries)
-                cause = getattr(exc, "cause", None) or exc
-                msg = str(cause).strip().splitlines()
-                results[t] = TrialResult(t, "failed", error=msg[-1] if msg else type(exc).__name__)
+    with ray_session(address) as ray:
+        remote = ray.remote(run_trial).options(
+            num_cpus=max(1, workers), max_retries=retries, retry_exceptions=False
+        )
+        pending = {remote.remote(t, workers, str(out)): t for t in todo}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                ref = ready[0]
+                t = pending.pop(ref)
+                try:
+                    got = ray.get(ref)
+                    results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
+                except Exception as exc:  # a trial that failed (after Ray's retries)
+                    cause = getattr(exc, "cause", None) or exc
+                    msg = str(cause).strip().splitlines()
+                    error = msg[-1] if msg else type(exc).__name__
+                    results[t] = TrialResult(t, "failed", error=error)
+                if bar is not None:
+                    bar.update(1)
+        except KeyboardInterrupt:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+        finally:
             if bar is not None:
-                bar.update(1)
-    except KeyboardInterrupt:
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        if started_here:
-            ray.shutdown()
+                bar.close()
     return [results[t] for t in trials]
 
 
