@@ -26,6 +26,9 @@ PYBULLET_FREE = [
     "torchdoor.learner",
 ]
 COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep"}
+# applications that are not commands of their own (torchdoor.search is ``sweep --search``):
+# they may use the commands' machinery, and no library module may import them either
+APPLICATIONS = COMMANDS | {"torchdoor.search"}
 
 
 def test_maths_interface_and_learner_import_without_pybullet() -> None:
@@ -58,9 +61,9 @@ def test_library_modules_do_not_import_command_line_modules() -> None:
     offenders = {}
     for path in PACKAGE.rglob("*.py"):
         module = "torchdoor." + ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
-        if module in COMMANDS:
+        if module in APPLICATIONS:
             continue
-        bad = _imports(path) & COMMANDS
+        bad = _imports(path) & APPLICATIONS
         if bad:
             offenders[module] = sorted(bad)
     assert offenders == {}
