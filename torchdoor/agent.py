@@ -220,6 +220,13 @@ class Agent:
         self.s_prev = s_a
         return s_a
 
+    def _capped(self, wrench: Tensor) -> Tensor:
+        """``wrench`` (K, 6) with force and torque norms capped at max_force / max_torque."""
+        return torch.cat(
+            [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
+            dim=-1,
+        )
+
     def _yield(self, wrench: Tensor, obs: dict[str, Tensor], moving: Tensor) -> Tensor:
         """``wrench`` (K, 6) without its component against the motion where ``moving`` (K, 1)."""
         parts = [(slice(0, 3), obs["direction"])]
@@ -251,23 +258,14 @@ class Agent:
         K = learned.shape[0]
         wrench = torch.zeros(K, 6)
         wrench[:, : self.D] = learned
-        self.policy_wrench = torch.cat(
-            [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
-            dim=-1,
-        )
+        self.policy_wrench = self._capped(wrench)
         use_ctrl = torch.zeros(K, dtype=torch.bool)
         if not self.plan.greedy and self.cfg.explore_with_controller:
             use_ctrl = obs["moving"]
             moving = use_ctrl.unsqueeze(-1)
             if self.cfg.yield_to_motion:
                 wrench = self._yield(wrench, obs, moving)
-                self.policy_wrench = torch.cat(
-                    [
-                        clip_norm(wrench[:, :3], self.max_force),
-                        clip_norm(wrench[:, 3:], self.max_torque),
-                    ],
-                    dim=-1,
-                )
+                self.policy_wrench = self._capped(wrench)
             ctrl = obs["wrench"]
             # a motion only leaves its push behind if it really went somewhere
             self.travel = torch.where(
@@ -290,8 +288,4 @@ class Agent:
                 wrench = wrench + torch.where(moving, ctrl, self.held)
             else:
                 wrench = torch.where(moving, ctrl, wrench + self.held)
-        wrench = torch.cat(
-            [clip_norm(wrench[:, :3], self.max_force), clip_norm(wrench[:, 3:], self.max_torque)],
-            dim=-1,
-        )
-        return wrench, s_a, use_ctrl
+        return self._capped(wrench), s_a, use_ctrl
