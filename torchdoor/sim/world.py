@@ -17,6 +17,7 @@ import numpy as np
 import pybullet as pb
 
 from torchdoor.interface import PhysicsSettings  # re-exported
+from torchdoor.sim import grasp
 from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
 from torchdoor.sim.robot import Robot
 from torchdoor.sim.task import TaskSpec
@@ -68,6 +69,11 @@ class World:
         physics: PyBullet settings.
         urdf_dir: where to write the mechanism URDF (a temporary folder if ``None``).
         gui: open the PyBullet GUI instead of ``DIRECT``.
+        grasp_margin: when the rest-pose grasp is good enough (see :meth:`find_grasp`).
+
+    Attributes:
+        q_grasp: the grasp configuration (7,) rad, also the null-space posture target.
+        grasp_quality: its :class:`grasp.GraspMargin` over the mechanism's motion.
     """
 
     def __init__(
@@ -76,8 +82,11 @@ class World:
         physics: PhysicsSettings | None = None,
         urdf_dir: str | Path | None = None,
         gui: bool = False,
+        grasp_margin: grasp.GraspMarginSpec | None = None,
     ) -> None:
         self.task = task
+        self.grasp_margin = grasp_margin or grasp.GraspMarginSpec()
+        self.grasp_quality: grasp.GraspMargin | None = None
         self.physics = physics or PhysicsSettings()
         self._gui = gui
         self._urdf_path = write_mechanism_urdf(task, urdf_dir)
@@ -119,79 +128,55 @@ class World:
 
     # ------------------------------------------------------------------ grasp
     def find_grasp(self, tolerance: float = 1e-3) -> np.ndarray:
-        """Arm configuration (7,) rad with the tool at the grip point, by null-space IK.
+        """Arm configuration (7,) rad with the tool at the grip point and margin to move.
 
-        PyBullet's damped least-squares IK is seeded with the task's ``rest_pose`` and iterated
-        with the arm teleported to each solution. Raises :class:`GraspError` when the pose is not
-        reached to ``tolerance`` (m) or the solution sits within 0.1 rad of a joint limit.
+        Null-space IK seeded with the task's ``rest_pose`` (:func:`grasp.solve_ik`). That
+        solution is kept when its :func:`grasp.motion_margin` over the mechanism's motion meets
+        ``self.grasp_margin``; otherwise (or when it does not reach the pose) the seeds of
+        :func:`grasp.ik_seeds` are tried and the reaching solution with the largest margin is
+        taken. Raises :class:`GraspError` when no seed reaches the pose to ``tolerance`` (m,
+        and 0.01 rad) inside the joint limits.
         """
         self.mechanism.reset()
         target_pos, _ = self.mechanism.grip_pose()
         target_orn = _tool_orientation(self.task)
         rest = np.asarray(self.task.grasp.rest_pose, dtype=float)
-        r = self.robot
-        q = rest.copy()
-        r.reset(q)
-        margin = 0.1
-        lower, upper = r.lower + margin, r.upper - margin
-        sol = pb.calculateInverseKinematics(
-            r.body,
-            r.tool_link,
-            target_pos.tolist(),
-            target_orn,
-            lowerLimits=lower.tolist(),
-            upperLimits=upper.tolist(),
-            jointRanges=(upper - lower).tolist(),
-            restPoses=rest.tolist(),
-            maxNumIterations=200,
-            residualThreshold=1e-6,
-            physicsClientId=self.client,
-        )
-        q = np.clip(np.asarray(sol[: r.N_JOINTS]), lower, upper)
-        # Refine with damped least squares on the full pose; the null space pulls toward rest.
-        zeros = [0.0] * r.N_JOINTS
-        r_target = np.asarray(pb.getMatrixFromQuaternion(target_orn)).reshape(3, 3)
-        for _ in range(200):
-            r.reset(q)
-            pos, orn = r.tool_pose()
-            dpos = target_pos - pos
-            r_cur = np.asarray(pb.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3)
-            r_err = r_target @ r_cur.T  # world-frame rotation taking the tool to the target
-            cos = max(-1.0, min(1.0, (np.trace(r_err) - 1) / 2))
-            ang = math.acos(cos)
-            vee = np.array(
-                [r_err[2, 1] - r_err[1, 2], r_err[0, 2] - r_err[2, 0], r_err[1, 0] - r_err[0, 1]]
-            )
-            drot = vee / (2 * math.sin(ang)) * ang if ang > 1e-9 else 0.5 * vee
-            if np.linalg.norm(dpos) < tolerance * 1e-3 and abs(ang) < 1e-6:
-                break
-            lin, angj = pb.calculateJacobian(
-                r.body,
-                r.tool_link,
-                [0, 0, 0],
-                q.tolist(),
-                zeros,
-                zeros,
-                physicsClientId=self.client,
-            )
-            J = np.vstack([np.asarray(lin), np.asarray(angj)])
-            pinv = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(6))
-            null = np.eye(r.N_JOINTS) - pinv @ J
-            dq = pinv @ np.concatenate([dpos, drot]) + 0.1 * null @ (rest - q)
-            q = np.clip(q + dq, lower, upper)
-        r.reset(q)
-        pos, orn = r.tool_pose()
-        err = float(np.linalg.norm(pos - target_pos))
-        ang = 2 * math.acos(min(1.0, abs(float(np.dot(orn, target_orn)))))
-        if err > tolerance or ang > 0.01:
+        r, spec = self.robot, self.grasp_margin
+
+        def reached(q: np.ndarray) -> tuple[bool, float, float]:
+            err, ang = grasp.pose_error(r, target_pos, target_orn)
+            return err <= tolerance and ang <= 0.01, err, ang
+
+        q = grasp.solve_ik(r, target_pos, target_orn, rest, tolerance=tolerance)
+        ok, best_err, best_ang = reached(q)
+        poses = grasp.motion_poses(self.mechanism, target_orn, spec.waypoints)
+        if ok:
+            self.grasp_quality = grasp.motion_margin(r, q, poses)
+            if self.grasp_quality.score(spec) >= 1.0:
+                r.reset(q)
+                return q
+        best = (self.grasp_quality.score(spec) if ok else -math.inf, q if ok else None)
+        for seed in grasp.ik_seeds(rest, r.lower, r.upper)[1:]:
+            cand = grasp.solve_ik(r, target_pos, target_orn, seed, tolerance=tolerance)
+            ok, err, ang = reached(cand)
+            if not ok:
+                if err < best_err:
+                    best_err, best_ang = err, ang
+                continue
+            quality = grasp.motion_margin(r, cand, poses)
+            if best[1] is None or quality.score(spec) > best[0]:
+                best = (quality.score(spec), cand)
+                self.grasp_quality = quality
+        if best[1] is None:
             raise GraspError(
                 f"task '{self.task.name}': the arm cannot reach the grip point "
                 f"{np.round(target_pos, 3).tolist()} (base frame) with the requested tool "
-                f"orientation: best position error {err * 1000:.1f} mm, orientation error "
-                f"{math.degrees(ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
+                f"orientation: best position error {best_err * 1000:.1f} mm, orientation error "
+                f"{math.degrees(best_ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
                 "change 'grasp.approach' / 'grasp.rest_pose'."
             )
-        return q
+        r.reset(best[1])
+        return best[1]
 
     def attach(self) -> None:
         """Fix the tool to the grip link at their current relative pose (JOINT_FIXED)."""
