@@ -22,6 +22,10 @@ from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechan
 from torchdoor.sim.robot import Robot
 from torchdoor.sim.task import TaskSpec
 
+_SEARCHED: dict[tuple, tuple[np.ndarray, grasp.GraspMargin]] = {}
+"""Grasps found by the seed search of :meth:`World.find_grasp`, per (task, margin, tolerance):
+the K worlds of a process share it (the search takes ~1-3 s, the rest-pose solution ~0.1 s)."""
+
 
 class GraspError(RuntimeError):
     """No arm configuration reaches the task's handle within the tolerances."""
@@ -134,8 +138,8 @@ class World:
         solution is kept when its :func:`grasp.motion_margin` over the mechanism's motion meets
         ``self.grasp_margin``; otherwise (or when it does not reach the pose) the seeds of
         :func:`grasp.ik_seeds` are tried and the reaching solution with the largest margin is
-        taken. Raises :class:`GraspError` when no seed reaches the pose to ``tolerance`` (m,
-        and 0.01 rad) inside the joint limits.
+        taken (a tie, within 1 %, keeps the earlier seed). Raises :class:`GraspError` when no
+        seed reaches the pose to ``tolerance`` (m, and 0.01 rad) inside the joint limits.
         """
         self.mechanism.reset()
         target_pos, _ = self.mechanism.grip_pose()
@@ -155,6 +159,11 @@ class World:
             if self.grasp_quality.score(spec) >= 1.0:
                 r.reset(q)
                 return q
+        key = (self.task, spec, tolerance)
+        if key in _SEARCHED:  # the seeds were tried for this task in this process already
+            q, self.grasp_quality = _SEARCHED[key]
+            r.reset(q)
+            return q.copy()
         best = (self.grasp_quality.score(spec) if ok else -math.inf, q if ok else None)
         for seed in grasp.ik_seeds(rest, r.lower, r.upper)[1:]:
             cand = grasp.solve_ik(r, target_pos, target_orn, seed, tolerance=tolerance)
@@ -164,7 +173,8 @@ class World:
                     best_err, best_ang = err, ang
                 continue
             quality = grasp.motion_margin(r, cand, poses)
-            if best[1] is None or quality.score(spec) > best[0]:
+            # a seed must beat the best so far clearly (1 %): ties keep the earlier, rest-like one
+            if best[1] is None or quality.score(spec) > best[0] + 0.01 * abs(best[0]):
                 best = (quality.score(spec), cand)
                 self.grasp_quality = quality
         if best[1] is None:
@@ -175,6 +185,7 @@ class World:
                 f"{math.degrees(best_ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
                 "change 'grasp.approach' / 'grasp.rest_pose'."
             )
+        _SEARCHED[key] = (best[1].copy(), self.grasp_quality)
         r.reset(best[1])
         return best[1]
 
