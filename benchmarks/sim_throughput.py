@@ -46,7 +46,7 @@ def _build(task_name: str, k: int, seconds: float):
     torch.set_num_threads(1)
     task = load_task(task_name)
     cfg = Config(learner=LearnerConfig(sigma2=0.0), rollout=RolloutConfig(episode_length=seconds))
-    worlds = [World(task, cfg.physics) for _ in range(k)]
+    worlds = [World(task, cfg.physics, dt=cfg.rollout.dt) for _ in range(k)]
     plan = Learner(cfg, task.target, k, seed=0).plan()
     return worlds, ArmKinematics(), cfg, plan
 

@@ -15,7 +15,6 @@ learner:
   time_weighting: true
   encode: aligned       # see torchdoor/learner.py; "time" = the paper's fit on the time phase
   ridge: 1.0
-  cost_resolution: 0.0   # smallest decisive cost spread for PI^2 (0 = scale-free); 1-10 did not help
   prior_shrink: 0.15     # until a roll-out succeeds, pull the policy 15 % back toward zero per update
   phase_weights: cost   # weights of stored roll-outs in (22): "cost" = 1/c_t (paper), "pi2" = their PI² probabilities
   sampler_size: 10      # importance sampler length L

@@ -501,9 +501,6 @@ def test_cli_malformed_files_exit_2(tmp_path: Path, capsys: pytest.CaptureFixtur
 # Malformed learner settings that once loaded; each is now checked in its own dataclass.
 GAPS = [
     ("learner.ridge=-1", "learner.ridge"),  # a negative ridge makes the residual fit unstable
-    ("physics.dt=0", "physics.dt"),  # PhysicsSettings has no __post_init__ at all
-    ("physics.dt=-0.002", "physics.dt"),
-    ("physics.dt=0.001", "physics.dt"),  # != rollout.dt: the world steps 1 ms, the loop assumes 2
     ("physics.solver_iterations=0", "physics.solver_iterations"),
     ("physics.grasp_max_force=-5", "physics.grasp_max_force"),
     ("rollout.episode_length=0.04", "rollout.episode_length"),  # T = 0 learning samples
@@ -711,7 +708,6 @@ def _valid_learn(draw: st.DrawFn) -> dict[str, Any]:
     r["outer_dt"] = r["dt"] * draw(st.integers(1, 50))
     r["learn_dt"] = r["outer_dt"] * draw(st.integers(1, 4))
     r["episode_length"] = r["learn_dt"] * draw(st.integers(1, 100))
-    d.setdefault("physics", {})["dt"] = r["dt"]  # the simulator steps what the loop counts
     d["costs"]["fail_weight"] = draw(_between(0.0, 100.0))
     d["costs"]["speed_weight"] = draw(st.floats(0.0, 100.0))
     return d

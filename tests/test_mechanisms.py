@@ -142,8 +142,8 @@ def apply_forces(
     ``duration`` s through the tool Jacobian; record the motion."""
     run = Run()
     zeros = [0.0] * 7
-    for k in range(round(duration / w.physics.dt)):
-        t = k * w.physics.dt
+    for k in range(round(duration / w.dt)):
+        t = k * w.dt
         q, _ = w.robot.state()
         lin, ang = pb.calculateJacobian(
             w.robot.body, w.robot.tool_link, [0, 0, 0], q.tolist(), zeros, zeros,
@@ -163,7 +163,7 @@ def apply_forces(
         if run.t_target is None:
             run.min_margin = min(run.min_margin, joint_margin(w))
             if opening >= w.task.target:
-                run.t_target = t + w.physics.dt
+                run.t_target = t + w.dt
                 if stop_at_target:
                     break
     run.max_grasp_error = max(run.max_grasp_error, w.grasp_error())
@@ -198,7 +198,7 @@ def controller_only(
     )
     outer = OuterLoop(1, cfg, OUTER_DT, dtype=torch.float64)
     q_pref = torch.as_tensor(w.q_grasp, dtype=torch.float64)[None]
-    inner = round(OUTER_DT / w.physics.dt)
+    inner = round(OUTER_DT / w.dt)
     run = Run()
     for step in range(round(duration / OUTER_DT)):
         t = step * OUTER_DT

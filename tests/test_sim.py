@@ -179,7 +179,7 @@ def _hold(world: World, q0: np.ndarray, damping: np.ndarray, attach: bool) -> fl
             world.constraint = None
         world.mechanism.reset()
         world.robot.reset(q0)
-    for _ in range(round(1.0 / world.physics.dt)):
+    for _ in range(round(1.0 / world.dt)):
         world.inner_step(np.zeros(7), damping)
     q, _ = world.robot.state()
     return float(np.abs(q - q0).max())

@@ -176,7 +176,7 @@ class DoorEnv(_EnvBase):
         # the same inner loop as run_rollouts: the task's damping (and, for a task that learns
         # torques, the wrist armature of its World and the torque cap the damped wrist allows)
         damping = rc.damping_for(self.task.learn_torques)
-        self.world = World(self.task, self.cfg.physics)
+        self.world = World(self.task, self.cfg.physics, dt=self.cfg.rollout.dt)
         if self.task.learn_torques:
             self.max_torque = min(
                 self.max_torque,

@@ -154,8 +154,9 @@ class RolloutResult:
 class PhysicsSettings:
     """PyBullet settings shared by every world.
 
+    The simulation step is the inner loop's, ``RolloutConfig.dt``.
+
     Attributes:
-        dt: simulation (inner-loop) step, s.
         solver_iterations: constraint-solver iterations per step.
         gravity: m/s^2 along -z.
         grasp_max_force: force cap of the grasp constraint, N.
@@ -168,14 +169,12 @@ class PhysicsSettings:
             share of it. Force-only tasks keep the URDF as it is (their results do not change).
     """
 
-    dt: float = 0.002
     solver_iterations: int = 30
     gravity: float = 9.81
     grasp_max_force: float = 2000.0
     wrist_armature: float = 0.005
 
     def __post_init__(self) -> None:
-        require(self.dt > 0, "dt", "must be > 0 s")
         require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")
         require(self.grasp_max_force > 0, "grasp_max_force", "must be > 0 N")
         require(self.wrist_armature >= 0, "wrist_armature", "must be >= 0 kg m^2")

@@ -13,12 +13,14 @@ that an interrupted run continues with ``--resume DIR`` and ends with the same s
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import signal
 import sys
 import threading
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -134,128 +136,122 @@ class _InterruptedError(Exception):
     pass
 
 
-def run(
-    task: TaskSpec,
-    config: Config,
-    experiments: int,
-    workers: int,
-    seed: int,
-    logdir: Path,
-    resume: bool = False,
-    progress: bool = True,
-    tensorboard: bool = True,
-) -> RunResult:
-    """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``."""
-    from torchdoor import monitor
-
-    _writable_folder(logdir)
-    learner = Learner(
-        config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
-    )
-    ckpt_path = logdir / "checkpoint.pt"
-    elapsed_before = 0.0
-    if resume:
-        if not ckpt_path.is_file():
-            raise ConfigError("no checkpoint.pt to resume from", source=logdir)
-        ckpt = load_tensors(ckpt_path)
-        learner.load_state_dict(ckpt["learner"])
-        elapsed_before = float(ckpt.get("wall_time_s", 0.0))
-        log.info("resuming %s at roll-out %d", logdir, learner.rollout_index)
-    (logdir / "config.yaml").write_text(
-        yaml.safe_dump(
-            {
-                "task": str(task.name),
-                "experiments": experiments,
-                "workers": workers,
-                "seed": seed,
-                "config": to_dict(config),
-            },
-            sort_keys=False,
-        )
-    )
-    (logdir / "task.yaml").write_text(yaml.safe_dump(to_dict(task), sort_keys=False))
-    writer = None
-    if tensorboard:
-        from torch.utils.tensorboard import SummaryWriter
-
-        writer = SummaryWriter(
-            str(logdir), purge_step=learner.rollout_index + 1 if resume else None
-        )
-    setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
-    World(task, config.physics).close()  # an unreachable handle fails here, in one clear line
-    total = config.learner.rollouts
-    t0 = time.monotonic()
+@contextlib.contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """SIGTERM raises :class:`_InterruptedError` inside the block, so that it checkpoints like
+    Ctrl-C. Only the main thread may install handlers: a run inside a Ray Tune trial or another
+    threaded host runs without, and its host stops it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
 
     def on_signal(signum: int, frame: Any) -> None:
         raise _InterruptedError(signal.Signals(signum).name)
 
-    # SIGTERM checkpoints like Ctrl-C; only the main thread may install handlers (a run inside
-    # a Ray Tune trial or another threaded host runs without, its host stops it)
-    in_main = threading.current_thread() is threading.main_thread()
-    old_term = signal.signal(signal.SIGTERM, on_signal) if in_main else None
-    bar = None
-    interrupted: str | None = None
-    sim = BatchedSimulator(setup, experiments, n_workers=workers)
-
-    saved_at = [learner.rollout_index]
-
-    def checkpoint() -> None:
-        saved_at[0] = learner.rollout_index
-        atomic_save(
-            {
-                "learner": learner.state_dict(),
-                "wall_time_s": elapsed_before + time.monotonic() - t0,
-            },
-            ckpt_path,
-        )
-
-    # The checkpoint only ever holds a cycle boundary: an interrupt inside a cycle (after its
-    # noise was drawn, or after its update but before its greedy evaluation) leaves the last
-    # one in place, so that a resumed run repeats the cut cycle exactly.
-    checkpoint()
+    old = signal.signal(signal.SIGTERM, on_signal)
     try:
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, initial=learner.rollout_index, desc=task.name, unit="roll-out")
-
-        def log_cycle(rec: CycleRecord) -> None:
-            if writer is not None:
-                monitor.log_cycle(writer, rec)
-                if (rec.index + 1) % monitor.FIGURE_EVERY == 0:  # figures while it learns
-                    monitor.log_figures(
-                        writer, learner, config.rollout.episode_length, task.name, rec.index + 1
-                    )
-            for msg in monitor.fault_messages(rec):
-                log.warning(msg)
-
-        def show(rec: CycleRecord) -> None:
-            if bar is not None:
-                g = rec.greedy
-                bar.set_postfix(
-                    greedy=f"{g['success'].float().mean():.2f}" if g is not None else "-",
-                    cost=f"{rec.terminal_cost.mean():.1f}",
-                )
-                bar.update(1)
-
-        learner.learn(sim, total, on_cycle=[log_cycle, lambda _: checkpoint(), show])
-    except (KeyboardInterrupt, _InterruptedError) as exc:
-        interrupted = str(exc) or "SIGINT"
+        yield
     finally:
-        if in_main:
-            signal.signal(signal.SIGTERM, old_term)
-        if bar is not None:
-            bar.close()
-        sim.close()
-    wall = elapsed_before + time.monotonic() - t0
-    if interrupted is not None:
-        if writer is not None:
-            writer.close()
-        raise KeyboardInterrupt(
-            f"interrupted ({interrupted}); checkpoint of {saved_at[0]} complete roll-outs "
-            f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
+        signal.signal(signal.SIGTERM, old)
+
+
+class _Checkpoint:
+    """``checkpoint.pt``: the learner's state at a cycle boundary and the wall time so far.
+
+    It only ever holds a cycle boundary: an interrupt inside a cycle (after its noise was drawn,
+    or after its update but before its greedy evaluation) leaves the last one in place, so that
+    a resumed run repeats the cut cycle exactly.
+    """
+
+    def __init__(self, path: Path, learner: Learner, elapsed_before: float) -> None:
+        self.path, self.learner = path, learner
+        self.elapsed_before = elapsed_before
+        self.t0 = time.monotonic()
+        self.saved_at = learner.rollout_index
+
+    def elapsed(self) -> float:
+        """Wall time of the run (s), including the time before a resume."""
+        return self.elapsed_before + time.monotonic() - self.t0
+
+    def save(self) -> None:
+        self.saved_at = self.learner.rollout_index
+        atomic_save(
+            {"learner": self.learner.state_dict(), "wall_time_s": self.elapsed()}, self.path
         )
-    summary = summarize(learner, task, seed, wall, workers)
+
+
+def _start_learner(
+    task: TaskSpec, config: Config, experiments: int, seed: int, ckpt_path: Path, resume: bool
+) -> tuple[Learner, float]:
+    """A fresh learner, or the one saved in ``ckpt_path`` (``resume``); and its wall time so far."""
+    learner = Learner(
+        config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
+    )
+    if not resume:
+        return learner, 0.0
+    if not ckpt_path.is_file():
+        raise ConfigError("no checkpoint.pt to resume from", source=ckpt_path.parent)
+    ckpt = load_tensors(ckpt_path)
+    learner.load_state_dict(ckpt["learner"])
+    log.info("resuming %s at roll-out %d", ckpt_path.parent, learner.rollout_index)
+    return learner, float(ckpt.get("wall_time_s", 0.0))
+
+
+def _write_run_files(
+    logdir: Path, task: TaskSpec, config: Config, experiments: int, workers: int, seed: int
+) -> None:
+    """``config.yaml`` (usable as ``--config``) and ``task.yaml`` of the run."""
+    run_config = {
+        "task": str(task.name),
+        "experiments": experiments,
+        "workers": workers,
+        "seed": seed,
+        "config": to_dict(config),
+    }
+    (logdir / "config.yaml").write_text(yaml.safe_dump(run_config, sort_keys=False))
+    (logdir / "task.yaml").write_text(yaml.safe_dump(to_dict(task), sort_keys=False))
+
+
+def _cycle_callbacks(
+    learner: Learner, task: TaskSpec, config: Config, writer: Any, bar: Any
+) -> list[Callable[[CycleRecord], None]]:
+    """What happens after each learning cycle: TensorBoard scalars (and figures every
+    ``monitor.FIGURE_EVERY`` roll-outs), fault warnings, and the progress bar."""
+    from torchdoor import monitor
+
+    def log_cycle(rec: CycleRecord) -> None:
+        if writer is not None:
+            monitor.log_cycle(writer, rec)
+            if (rec.index + 1) % monitor.FIGURE_EVERY == 0:  # figures while it learns
+                monitor.log_figures(
+                    writer, learner, config.rollout.episode_length, task.name, rec.index + 1
+                )
+        for msg in monitor.fault_messages(rec):
+            log.warning(msg)
+
+    def show(rec: CycleRecord) -> None:
+        if bar is not None:
+            g = rec.greedy
+            bar.set_postfix(
+                greedy=f"{g['success'].float().mean():.2f}" if g is not None else "-",
+                cost=f"{rec.terminal_cost.mean():.1f}",
+            )
+            bar.update(1)
+
+    return [log_cycle, show]
+
+
+def _write_results(
+    logdir: Path,
+    learner: Learner,
+    task: TaskSpec,
+    config: Config,
+    summary: dict[str, Any],
+    writer: Any,
+) -> None:
+    """``summary.json``, ``policy.pt``, the paper's Fig. 2 and Fig. 4, and the hparams entry."""
+    from torchdoor import monitor
+
     atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
     save_policy(learner, task, config, logdir / "policy.pt")
     if learner.history:
@@ -280,11 +276,78 @@ def run(
         )
     if writer is not None:
         flat = _flatten(to_dict(config))
-        flat.update({"task": task.name, "experiments": experiments, "seed": seed})
+        flat.update(
+            {"task": task.name, "experiments": summary["experiments"], "seed": summary["seed"]}
+        )
         metrics = {"hparam/success_rate": summary["success_rate"]}
         if summary["mean_rollouts_to_learn"] is not None:
             metrics["hparam/mean_rollouts_to_learn"] = summary["mean_rollouts_to_learn"]
         monitor.log_hparams(writer, flat, metrics, learner.rollout_index)
+
+
+def run(
+    task: TaskSpec,
+    config: Config,
+    experiments: int,
+    workers: int,
+    seed: int,
+    logdir: Path,
+    resume: bool = False,
+    progress: bool = True,
+    tensorboard: bool = True,
+) -> RunResult:
+    """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
+
+    Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
+    raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
+    """
+    _writable_folder(logdir)
+    learner, elapsed_before = _start_learner(
+        task, config, experiments, seed, logdir / "checkpoint.pt", resume
+    )
+    _write_run_files(logdir, task, config, experiments, workers, seed)
+    writer = None
+    if tensorboard:
+        from torch.utils.tensorboard import SummaryWriter
+
+        writer = SummaryWriter(
+            str(logdir), purge_step=learner.rollout_index + 1 if resume else None
+        )
+    setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
+    # an unreachable handle fails here, in one clear line
+    World(task, config.physics, dt=config.rollout.dt).close()
+    total = config.learner.rollouts
+    ckpt = _Checkpoint(logdir / "checkpoint.pt", learner, elapsed_before)
+    interrupted: str | None = None
+    bar = None
+    sim = BatchedSimulator(setup, experiments, n_workers=workers)
+    ckpt.save()
+    try:
+        with _sigterm_raises():
+            if progress:
+                from tqdm import tqdm
+
+                bar = tqdm(
+                    total=total, initial=learner.rollout_index, desc=task.name, unit="roll-out"
+                )
+            log_cycle, show = _cycle_callbacks(learner, task, config, writer, bar)
+            learner.learn(sim, total, on_cycle=[log_cycle, lambda _: ckpt.save(), show])
+    except (KeyboardInterrupt, _InterruptedError) as exc:
+        interrupted = str(exc) or "SIGINT"
+    finally:
+        if bar is not None:
+            bar.close()
+        sim.close()
+    if interrupted is not None:
+        if writer is not None:
+            writer.close()
+        raise KeyboardInterrupt(
+            f"interrupted ({interrupted}); checkpoint of {ckpt.saved_at} complete roll-outs "
+            f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
+        )
+    summary = summarize(learner, task, seed, ckpt.elapsed(), workers)
+    _write_results(logdir, learner, task, config, summary, writer)
+    if writer is not None:
         writer.close()
     return RunResult(summary=summary, learner=learner, logdir=logdir)
 

@@ -61,9 +61,6 @@ class LearnerConfig:
             phase at which each wrench was applied; kernels the roll-out never reached keep
             the exploration weights instead of being re-timed.
         ridge: regulariser of the ``aligned`` residual fit (toward no change).
-        cost_resolution: the smallest spread of costs PI² treats as decisive (cost units); where
-            every stored roll-out lies within it (e.g. all failed alike), the update averages
-            them instead of following a noise-sized winner. 0 = the scale-free PI².
         prior_shrink: while no stored roll-out of an experiment has succeeded, its updated
             weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
             profile), so a policy that found nothing does not random-walk into pushing against
@@ -96,7 +93,6 @@ class LearnerConfig:
     time_weighting: bool = True
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 1.0
-    cost_resolution: float = 0.0
     prior_shrink: float = 0.15
     phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
@@ -112,7 +108,6 @@ class LearnerConfig:
         require(self.grow_max >= 1, "grow_max", "must be >= 1")
         require(self.h > 0, "h", "must be > 0")
         require(self.ridge >= 0, "ridge", "must be >= 0")
-        require(self.cost_resolution >= 0, "cost_resolution", "must be >= 0")
         require(0 <= self.prior_shrink < 1, "prior_shrink", "must be in [0, 1)")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
@@ -128,13 +123,6 @@ class Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     costs: CostConfig = field(default_factory=CostConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-
-    def __post_init__(self) -> None:
-        require(
-            abs(self.physics.dt - self.rollout.dt) < 1e-12,
-            "physics.dt",
-            f"must equal rollout.dt ({self.rollout.dt} s): the loop counts inner steps of it",
-        )
 
 
 class Simulator(Protocol):
@@ -201,7 +189,6 @@ class Learner:
             config.learner.h,
             config.learner.update,
             config.learner.time_weighting,
-            config.learner.cost_resolution,
         )
         self.generator = torch.Generator().manual_seed(seed)
         self.rollout_index = 0

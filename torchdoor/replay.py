@@ -84,7 +84,7 @@ def replay(
 ) -> tuple[RolloutResult, int]:
     """Play experiment ``experiment`` of a saved run; returns the result and frames written."""
     data, task, config = load_policy(run_dir)
-    world = World(task, config.physics, gui=gui)
+    world = World(task, config.physics, gui=gui, dt=config.rollout.dt)
     kin = ArmKinematics()
     plan = greedy_plan(data, config, experiment)
     frames = []

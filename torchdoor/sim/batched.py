@@ -82,7 +82,9 @@ class _LocalShare:
         from torchdoor.kinematics import ArmKinematics
 
         self.setup = setup
-        self.worlds = [World(setup.task, setup.physics) for _ in range(n_worlds)]
+        self.worlds = [
+            World(setup.task, setup.physics, dt=setup.rollout.dt) for _ in range(n_worlds)
+        ]
         self.kin = ArmKinematics()
 
     def run(self, plan: RolloutPlan) -> RolloutResult:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from torchdoor.interface import PhysicsSettings  # re-exported
+from torchdoor.interface import PhysicsSettings, RolloutConfig  # PhysicsSettings re-exported
 from torchdoor.sim import grasp
 from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
 from torchdoor.sim.robot import Robot
@@ -74,6 +74,7 @@ class World:
         urdf_dir: where to write the mechanism URDF (a temporary folder if ``None``).
         gui: open the PyBullet GUI instead of ``DIRECT``.
         grasp_margin: when the rest-pose grasp is good enough (see :meth:`find_grasp`).
+        dt: simulation step (s): the inner loop's ``RolloutConfig.dt``.
 
     Attributes:
         q_grasp: the grasp configuration (7,) rad, also the null-space posture target.
@@ -87,11 +88,13 @@ class World:
         urdf_dir: str | Path | None = None,
         gui: bool = False,
         grasp_margin: grasp.GraspMarginSpec | None = None,
+        dt: float = RolloutConfig.dt,
     ) -> None:
         self.task = task
         self.grasp_margin = grasp_margin or grasp.GraspMarginSpec()
         self.grasp_quality: grasp.GraspMargin | None = None
         self.physics = physics or PhysicsSettings()
+        self.dt = dt
         self._gui = gui
         self._urdf_path = write_mechanism_urdf(task, urdf_dir)
         self._connect()
@@ -103,7 +106,7 @@ class World:
         self.client = pb.connect(pb.GUI if self._gui else pb.DIRECT)
         pb.setGravity(0, 0, -self.physics.gravity, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
-            fixedTimeStep=self.physics.dt,
+            fixedTimeStep=self.dt,
             numSolverIterations=self.physics.solver_iterations,
             numSubSteps=0,
             deterministicOverlappingPairs=1,
@@ -117,7 +120,7 @@ class World:
         # what every physics step needs, bound once (the step runs ~10^5 times per roll-out)
         self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
         self._pre_step = self.mechanism.pre_step
-        self._dt = self.physics.dt
+        self._dt = self.dt
 
     def _finite(self) -> bool:
         tool, _ = self.robot.tool_pose()
