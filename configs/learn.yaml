@@ -20,6 +20,7 @@ learner:
   sampler_size: 10      # importance sampler length L
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
   elitist: true         # an update replaces a policy that works only if it works too
+  greedy_elite: true    # a failed greedy roll-out is followed by the best successful stored one, replayed greedily
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

@@ -130,3 +130,60 @@ def test_noise_decays_from_each_experiments_first_success() -> None:
     plain = Learner(load_config(overrides=["learner.decay_from=start"]), 0.3, 2, seed=0)
     plain.rollout_index = 6
     assert plain.experiment_sigma2().tolist() == pytest.approx([50.0 * 0.97**6] * 2)
+
+
+class EliteSim(ScriptedSim):
+    """Exploration succeeds only for experiment 0 and only in the first cycle; greedy succeeds
+    only for weights equal to ``only`` (per experiment)."""
+
+    def __init__(self, T: int) -> None:
+        super().__init__(T)
+        self.explorations = 0
+
+    def run(self, plan: RolloutPlan) -> RolloutResult:
+        if plan.greedy:
+            self.greedy_plans.append(plan)
+            ok = torch.zeros(plan.n_worlds, dtype=torch.bool)
+            if self.only is not None:
+                ok = (plan.weights == self.only).flatten(1).all(1)
+            return _result(plan, ok, self.T)
+        self.explorations += 1
+        ok = torch.zeros(plan.n_worlds, dtype=torch.bool)
+        ok[0] = self.explorations == 1
+        return _result(plan, ok, self.T)
+
+
+def _stored_success_weights(learner: Learner) -> torch.Tensor:
+    s = learner.sampler
+    slot = int(torch.nonzero(s.valid[0] & (s.terminal_cost[0] < 100)).flatten()[0])
+    return s.weights[0, slot].clone()
+
+
+@pytest.mark.parametrize("elite", [True, False])
+def test_a_successful_exploration_is_replayed_when_the_update_fails(elite: bool) -> None:
+    """``greedy_elite``: the PI² candidate fails; the stored successful roll-out, replayed
+    greedily, succeeds and becomes the policy (only where nothing works yet)."""
+    cfg = load_config(overrides=[f"learner.greedy_elite={str(elite).lower()}"])
+    learner = Learner(cfg, 0.3, n_experiments=3, seed=0)
+    sim = EliteSim(learner.T)
+    learner.cycle(sim)  # exp 0's exploration succeeded; greedy succeeds for nothing yet
+    stored = _stored_success_weights(learner)
+    assert len(sim.greedy_plans) == (2 if elite else 1)
+    if elite:  # the second greedy roll-out replayed the stored success for experiment 0 only
+        assert torch.equal(sim.greedy_plans[1].weights[0], stored)
+        assert torch.equal(sim.greedy_plans[1].weights[1:], sim.greedy_plans[0].weights[1:])
+    assert not learner.has_incumbent.any()
+    only = torch.full_like(learner.weights, float("nan"))
+    only[0] = stored  # from now on, exactly the stored roll-out's wrench opens it
+    sim.only = only
+    sim.greedy_plans.clear()
+    rec = learner.cycle(sim)
+    assert not torch.equal(sim.greedy_plans[0].weights[0], stored)  # PI² moved away from it
+    assert bool(rec.greedy["success"][0]) is elite
+    assert not rec.greedy["success"][1:].any()
+    if elite:
+        assert torch.equal(learner.weights[0], stored)
+        assert learner.has_incumbent.tolist() == [True, False, False]
+        assert torch.equal(learner.policy_plan().weights[0], stored)
+    else:
+        assert len(sim.greedy_plans) == 1 and not learner.has_incumbent.any()

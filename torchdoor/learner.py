@@ -78,6 +78,14 @@ class LearnerConfig:
             succeeds too; otherwise the update is undone (the roll-outs stay in the sampler)
             and the incumbent is evaluated again in its place. ``False`` = the paper's plain
             PI², where an update can lose a policy that worked.
+        greedy_elite: where an experiment has no working policy yet, its greedy roll-out
+            failed and a stored exploration roll-out succeeded, the cheapest such roll-out
+            (its encoded wrench, with the sampler's phase tables) is replayed greedily as a
+            second candidate; if it succeeds it becomes the policy (and, with ``elitist``, the
+            incumbent). PI²'s probability-weighted average of successful and failed roll-outs
+            can blend them into a wrench that opens nothing while a single roll-out does.
+            One more greedy roll-out of the batch, only in cycles where that happens.
+            ``False`` = greedy evaluates the PI² policy alone.
     """
 
     rollouts: int = 20
@@ -98,6 +106,7 @@ class LearnerConfig:
     sampler_size: int = 10
     greedy_every: int = 1
     elitist: bool = True
+    greedy_elite: bool = True
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -314,6 +323,38 @@ class Learner:
         return r.phase
 
     # ------------------------------------------------------------------ learning
+    def _stored_successes(self) -> Tensor:
+        """Which sampler entries (E, L) hold a roll-out that opened the mechanism: a terminal
+        cost below the failure offset of :meth:`CostConfig.failure_offset`."""
+        c_fail = self.cfg.costs.failure_offset(
+            self.cfg.rollout.episode_length,
+            self.cfg.controller.v_d,
+            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
+        )
+        return self.sampler.valid & (self.sampler.terminal_cost < c_fail)
+
+    def _elite_fallback(
+        self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
+    ) -> tuple[RolloutPlan, RolloutResult]:
+        """``greedy_elite``: replay the cheapest successful stored roll-out where the greedy
+        candidate failed and no incumbent exists; adopt it where it succeeds. Returns the
+        candidate plan and greedy result of each experiment after the fallback."""
+        ok = g.success & (g.fault == FAULT_NONE)
+        success = self._stored_successes()
+        need = ~ok & success.any(-1) & ~self.has_incumbent
+        if not bool(need.any()):
+            return candidate, g
+        s = self.sampler
+        cost = torch.where(success, s.total_cost, torch.full_like(s.total_cost, float("inf")))
+        best = s.weights[torch.arange(self.E), cost.argmin(-1)]  # (E, D, M)
+        elite = dataclasses.replace(
+            candidate, weights=torch.where(need.view(-1, 1, 1), best, candidate.weights)
+        )
+        ge = sim.run(elite)
+        won = need & ge.success & (ge.fault == FAULT_NONE)
+        self.weights = torch.where(won.view(-1, 1, 1), elite.weights, self.weights)
+        return _select_plan(won, elite, candidate), _select_result(won, ge, g)
+
     def learn_from(self, r: RolloutResult, plan: RolloutPlan) -> CycleRecord:
         """Lines 15–20 of Algorithm 1 for an exploration result; advances the roll-out index."""
         step, terminal = self.costs(r)
@@ -326,12 +367,7 @@ class Learner:
             extras={"distance": r.distance, "phase": self._phase_table(r)},
         )
         new = self.pi2.update(self.sampler, self.features)
-        c_fail = self.cfg.costs.failure_offset(
-            self.cfg.rollout.episode_length,
-            self.cfg.controller.v_d,
-            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
-        )
-        found = (self.sampler.valid & (self.sampler.terminal_cost < c_fail)).any(-1)
+        found = self._stored_successes().any(-1)
         self.found_at = torch.where(
             (self.found_at < 0) & found, self.rollout_index + 1, self.found_at
         )
@@ -365,6 +401,8 @@ class Learner:
         if self.rollout_index % self.cfg.learner.greedy_every == 0:
             candidate = self.plan(greedy=True)
             g = sim.run(candidate)
+            if self.cfg.learner.greedy_elite:
+                candidate, g = self._elite_fallback(sim, candidate, g)
             if self.cfg.learner.elitist:
                 g = self._accept_or_keep(sim, candidate, g)
             step, terminal = self.costs(g)
