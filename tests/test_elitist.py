@@ -22,22 +22,26 @@ def _result(plan: RolloutPlan, success: torch.Tensor, T: int) -> RolloutResult:
 
 
 class ScriptedSim:
-    """Greedy succeeds for any weights (``only=None``) or only for exactly ``only`` (E, D, M);
-    exploration never succeeds."""
+    """Greedy succeeds for any weights (``only=None``; for none with ``greedy_default=False``)
+    or only for exactly ``only`` (E, D, M); exploration never succeeds (see :meth:`explore`)."""
 
-    def __init__(self, T: int) -> None:
+    def __init__(self, T: int, greedy_default: bool = True) -> None:
         self.T = T
+        self.greedy_default = greedy_default
         self.only: torch.Tensor | None = None
         self.greedy_plans: list[RolloutPlan] = []
+
+    def explore(self, plan: RolloutPlan) -> torch.Tensor:
+        return torch.zeros(plan.n_worlds, dtype=torch.bool)
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
         if plan.greedy:
             self.greedy_plans.append(plan)
-            ok = torch.ones(plan.n_worlds, dtype=torch.bool)
+            ok = torch.full((plan.n_worlds,), self.greedy_default)
             if self.only is not None:
                 ok = (plan.weights == self.only).flatten(1).all(1)
             return _result(plan, ok, self.T)
-        return _result(plan, torch.zeros(plan.n_worlds, dtype=torch.bool), self.T)
+        return _result(plan, self.explore(plan), self.T)
 
 
 def _learner(elitist: bool) -> Learner:
@@ -137,20 +141,14 @@ class EliteSim(ScriptedSim):
     only for weights equal to ``only`` (per experiment)."""
 
     def __init__(self, T: int) -> None:
-        super().__init__(T)
+        super().__init__(T, greedy_default=False)
         self.explorations = 0
 
-    def run(self, plan: RolloutPlan) -> RolloutResult:
-        if plan.greedy:
-            self.greedy_plans.append(plan)
-            ok = torch.zeros(plan.n_worlds, dtype=torch.bool)
-            if self.only is not None:
-                ok = (plan.weights == self.only).flatten(1).all(1)
-            return _result(plan, ok, self.T)
+    def explore(self, plan: RolloutPlan) -> torch.Tensor:
         self.explorations += 1
         ok = torch.zeros(plan.n_worlds, dtype=torch.bool)
         ok[0] = self.explorations == 1
-        return _result(plan, ok, self.T)
+        return ok
 
 
 def _stored_success_weights(learner: Learner) -> torch.Tensor:

@@ -150,12 +150,12 @@ class World:
         rest = np.asarray(self.task.grasp.rest_pose, dtype=float)
         r, spec = self.robot, self.grasp_margin
 
-        def reached(q: np.ndarray) -> tuple[bool, float, float]:
+        def reached() -> tuple[bool, float, float]:  # the arm where solve_ik left it
             err, ang = grasp.pose_error(r, target_pos, target_orn)
             return err <= tolerance and ang <= 0.01, err, ang
 
         q = grasp.solve_ik(r, target_pos, target_orn, rest, tolerance=tolerance)
-        ok, best_err, best_ang = reached(q)
+        ok, best_err, best_ang = reached()
         poses = grasp.motion_poses(self.mechanism, target_orn, spec.waypoints)
         if ok:
             self.grasp_quality = grasp.motion_margin(r, q, poses)
@@ -167,20 +167,21 @@ class World:
             q, self.grasp_quality = _SEARCHED[key]
             r.reset(q)
             return q.copy()
-        best = (self.grasp_quality.score(spec) if ok else -math.inf, q if ok else None)
+        # (score, configuration, margin) of the best reaching solution so far
+        best = (self.grasp_quality.score(spec), q, self.grasp_quality) if ok else None
         for seed in grasp.ik_seeds(rest, r.lower, r.upper)[1:]:
             cand = grasp.solve_ik(r, target_pos, target_orn, seed, tolerance=tolerance)
-            ok, err, ang = reached(cand)
+            ok, err, ang = reached()
             if not ok:
                 if err < best_err:
                     best_err, best_ang = err, ang
                 continue
             quality = grasp.motion_margin(r, cand, poses)
+            score = quality.score(spec)
             # a seed must beat the best so far clearly (1 %): ties keep the earlier, rest-like one
-            if best[1] is None or quality.score(spec) > best[0] + 0.01 * abs(best[0]):
-                best = (quality.score(spec), cand)
-                self.grasp_quality = quality
-        if best[1] is None:
+            if best is None or score > best[0] + 0.01 * abs(best[0]):
+                best = (score, cand, quality)
+        if best is None:
             raise GraspError(
                 f"task '{self.task.name}': the arm cannot reach the grip point "
                 f"{np.round(target_pos, 3).tolist()} (base frame) with the requested tool "
@@ -188,9 +189,10 @@ class World:
                 f"{math.degrees(best_ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
                 "change 'grasp.approach' / 'grasp.rest_pose'."
             )
-        _SEARCHED[key] = (best[1].copy(), self.grasp_quality)
-        r.reset(best[1])
-        return best[1]
+        _, q, self.grasp_quality = best
+        _SEARCHED[key] = (q.copy(), self.grasp_quality)
+        r.reset(q)
+        return q
 
     def attach(self) -> None:
         """Fix the tool to the grip link at their current relative pose (JOINT_FIXED)."""
