@@ -116,6 +116,7 @@ def _agent_and_obs(yield_to_motion: bool, greedy: bool = False, moving: bool = T
         "wrench": ctrl,
         "direction": torch.tensor([[1.0, 0.0, 0.0]]),
         "ang_direction": torch.zeros(1, 3),
+        "integral": torch.zeros(1, 6),
     }
     return agent, obs
 

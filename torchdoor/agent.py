@@ -280,7 +280,9 @@ class Agent:
                 self.held = torch.where(
                     stopped, clip_norm(self.held + self.last_ctrl, self.max_force), self.held
                 )
-            self.last_ctrl = torch.where(moving, ctrl, self.last_ctrl)
+            # what a stopped motion leaves behind is the proportional push (6), not the
+            # integral term's catch-up (which grows while the motion slows against a stop)
+            self.last_ctrl = torch.where(moving, ctrl - obs["integral"], self.last_ctrl)
             self.prev_moving = use_ctrl
             if self.cfg.hold == "accumulate":
                 ctrl = ctrl + self.held

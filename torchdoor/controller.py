@@ -54,6 +54,12 @@ class ControllerConfig:
         power_gate: count only motions the robot drives as "moving": the tool must move along
             the force applied in the previous outer step (F . v > 0). A handle springing back
             against the robot's push moves the tool against the force and is not amplified.
+        ki: integral gain of the translational speed law (N per m of speed error integrated over
+            time; 0 = the paper's proportional law (6)). While a motion is detected the push
+            along ``d`` grows by ``ki * (v_d - speed) * dt`` per outer step (never below 0,
+            at most ``max_force``) and drops to zero once the motion stops: a motion that the
+            arm's own joint damping holds well below ``v_d`` (the proportional law alone gives
+            ``kp v_d`` = 10 N at standstill) is still driven to ``v_d``.
     """
 
     kp: float = 50.0
@@ -74,6 +80,7 @@ class ControllerConfig:
     pinv_damping: float = 1e-2
     torques: bool = False
     power_gate: bool = True
+    ki: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -85,6 +92,7 @@ class ControllerConfig:
         require(self.null_damping >= 0, "null_damping", "must be >= 0")
         require(self.pinv_damping >= 0, "pinv_damping", "must be >= 0")
         require(self.gamma_on >= 0, "gamma_on", "must be >= 0")
+        require(self.ki >= 0, "ki", "must be >= 0")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
@@ -219,6 +227,7 @@ class OuterLoop:
         self.prev_pos: Tensor | None = None
         self.prev_quat: Tensor | None = None
         self.detector = MovingDetector(batch, cfg, device)
+        self.integral = torch.zeros(batch, dtype=dtype, device=device)
 
     def observe(
         self, pos: Tensor, q_wxyz: Tensor, applied: Tensor | None = None
@@ -231,7 +240,8 @@ class OuterLoop:
         (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
         controller's [F; M] from (6) and (11) (M = 0 unless ``cfg.torques``), ``direction`` and
         ``ang_direction`` (B,3) the filtered unit directions of (5) and (10) (zero before any
-        motion).
+        motion), ``integral`` (B,6) the share of ``wrench`` from the integral term (``ki``;
+        zero without it).
         """
         if self.prev_pos is None:
             self.prev_pos, self.prev_quat = pos.clone(), q_wxyz.clone()
@@ -251,6 +261,11 @@ class OuterLoop:
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
+        integral = torch.zeros_like(force)
+        if cfg.ki > 0:
+            total = clip_norm(force + self._integral_push(speed, moving), cfg.max_force)
+            integral = total - force
+            force = total
         if cfg.torques:
             torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)
         else:
@@ -264,4 +279,13 @@ class OuterLoop:
             "wrench": torch.cat([force, torque], dim=-1),
             "direction": self.d_p,
             "ang_direction": self.d_o,
+            "integral": torch.cat([integral, torch.zeros_like(integral)], dim=-1),
         }
+
+    def _integral_push(self, speed: Tensor, moving: Tensor) -> Tensor:
+        """The integral term's push (B, 3) N along ``d``; updates and resets its state (B,)."""
+        cfg = self.cfg
+        err = (cfg.v_d - speed).clamp(-cfg.v_d, cfg.v_d)
+        grown = (self.integral + cfg.ki * err * self.dt).clamp(0.0, cfg.max_force)
+        self.integral = torch.where(moving, grown, torch.zeros_like(grown))
+        return self.d_p * self.integral.unsqueeze(-1)
