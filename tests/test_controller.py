@@ -63,6 +63,7 @@ def _cfg(**kw) -> ControllerConfig:
         pinv_damping=1e-2,
         torques=False,
         power_gate=True,
+        ki=0.0,
     )
     base.update(kw)
     return ControllerConfig(**base)
@@ -438,6 +439,41 @@ def test_outer_loop_observe_straight_motion() -> None:
     for k in range(3):
         out = loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.3, q0))
     assert float(out["wrench"][:, 3:].abs().max()) == 0.0
+
+
+def test_outer_loop_integral_term_closed_form_reset_and_cap() -> None:
+    """ki: at a constant 0.1 m/s below v_d = 0.2 the push grows by ki (v_d - v) dt per step
+    while moving, and drops to the proportional law (6) once the motion has stopped."""
+    ki = 100.0
+    u = _unit(torch.tensor([[0.3, -0.4, 0.5]], dtype=F64))
+    a = torch.tensor([[0.0, 0.0, 1.0]], dtype=F64)
+    p0, q0 = torch.zeros(1, 3, dtype=F64), quat.identity(1, dtype=F64)
+    loop = OuterLoop(1, _cfg(ki=ki), DT_OUTER, dtype=F64)
+    outs = [loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.0, q0)) for k in range(7)]
+    assert [bool(o["moving"]) for o in outs] == [False, False, True, True, True, True, True]
+    for k, out in enumerate(outs):
+        steps = max(k - 1, 0)  # moving from the third sample (n_on = 2) on
+        integral = ki * (0.2 - 0.1) * DT_OUTER * steps
+        torch.testing.assert_close(out["integral"][:, :3], integral * u)
+        if k:
+            torch.testing.assert_close(out["wrench"][:, :3], (50.0 * 0.1 + integral) * u)
+    # the tool stops: one slow sample keeps "moving" (n_off = 2), the next resets the term
+    stop = _straight_pose(6, p0, u, 0.1, a, 0.0, q0)
+    still = [loop.observe(*stop) for _ in range(2)]
+    assert [bool(o["moving"]) for o in still] == [True, False]
+    assert float(still[1]["integral"].abs().max()) == 0.0
+    torch.testing.assert_close(still[1]["wrench"][:, :3], 50.0 * 0.2 * u)  # (6) at standstill
+    # capped with the rest of the push at max_force
+    loop = OuterLoop(1, _cfg(ki=1e5, max_force=12.0), DT_OUTER, dtype=F64)
+    for k in range(6):
+        out = loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.0, q0))
+    torch.testing.assert_close(out["wrench"][:, :3].norm(dim=-1), torch.tensor([12.0], dtype=F64))
+    # ki = 0: no integral, the paper's law
+    loop = OuterLoop(1, _cfg(ki=0.0), DT_OUTER, dtype=F64)
+    for k in range(6):
+        out = loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.0, q0))
+    assert float(out["integral"].abs().max()) == 0.0
+    torch.testing.assert_close(out["wrench"][:, :3], 5.0 * u)
 
 
 def test_outer_loop_power_gate() -> None:

@@ -91,7 +91,9 @@ def test_safe_torque_bounds_every_joint_speed() -> None:
         assert np.all(np.abs(axes @ m) / damping <= 0.9 * limits + 1e-12)
 
 
-def _agent_and_obs(yield_to_motion: bool, greedy: bool = False, moving: bool = True):
+def _agent_and_obs(
+    yield_to_motion: bool, greedy: bool = False, moving: bool = True, hold: str = "none"
+):
     """One world whose learned profile is the constant force (-6, 2, 1) N, moving along +x."""
     from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
 
@@ -106,7 +108,7 @@ def _agent_and_obs(yield_to_motion: bool, greedy: bool = False, moving: bool = T
         valid=torch.zeros(1, L, dtype=torch.bool),
         greedy=greedy,
     )
-    policy = PolicyConfig(yield_to_motion=yield_to_motion, hold="none")
+    policy = PolicyConfig(yield_to_motion=yield_to_motion, hold=hold, hold_min_travel=0.01)
     agent = Agent(plan, policy, 6.0, 0.1, max_force=40.0, max_torque=5.0)
     ctrl = torch.tensor([[5.0, 0.0, 0.0, 0.0, 0.0, 0.0]])  # the controller pushes along +x
     obs = {
@@ -141,3 +143,20 @@ def test_yield_to_motion_leaves_greedy_and_still_roll_outs_alone(
     agent, obs = _agent_and_obs(True, greedy=greedy, moving=moving)
     wrench, _, _ = agent.act(0.0, obs, 0.05)
     torch.testing.assert_close(wrench[0, :3], torch.tensor([-6.0, 2.0, 1.0]))
+
+
+def test_a_stopped_motion_holds_the_proportional_push_not_the_integral() -> None:
+    """controller.ki: the catch-up built while moving is driven, but not left behind."""
+    agent, obs = _agent_and_obs(False, hold="accumulate")
+    obs["wrench"] = torch.tensor([[9.0, 0.0, 0.0, 0.0, 0.0, 0.0]])  # 5 N (6) + 4 N integral
+    obs["integral"] = torch.tensor([[4.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    obs["speed"] = torch.tensor([0.1])
+    for k in range(3):  # 3 x 0.05 s at 0.1 m/s: 15 mm of driven travel
+        wrench, _, _ = agent.act(0.05 * k, obs, 0.05)
+        torch.testing.assert_close(wrench[0, :3], torch.tensor([3.0, 2.0, 1.0]))  # -6 + 9
+    obs["moving"] = torch.tensor([False])
+    obs["speed"] = torch.tensor([0.0])
+    wrench, _, used = agent.act(0.15, obs, 0.05)
+    assert not bool(used[0])
+    torch.testing.assert_close(agent.held[0, :3], torch.tensor([5.0, 0.0, 0.0]))
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))  # -6 + 5 held
