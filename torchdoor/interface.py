@@ -49,6 +49,13 @@ class RolloutConfig:
             that a tool torque M turns it at most at about M / D (see :meth:`damping_for`).
         joint_limit_margin: a joint closer than this to its limit ends the roll-out (rad).
         velocity_factor: a joint faster than this times its limit ends the roll-out.
+        speed_guard: the inner loop damps every joint turning faster than this fraction of its
+            velocity limit, by ``speed_guard_gain`` times its own damping D on the excess
+            speed, at every inner step (0 = off, the paper's inner loop (1)-(2)). Whatever
+            drives the arm (a learned push, exploration noise, the controller, a mechanism's
+            spring), a joint nearing its limit then meets a resistance that grows with the
+            excess instead of a velocity fault.
+        speed_guard_gain: the guard's damping as a multiple of ``joint_damping`` (per joint).
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
     """
 
@@ -61,6 +68,8 @@ class RolloutConfig:
     joint_limit_margin: float = 0.02
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
+    speed_guard: float = 0.0
+    speed_guard_gain: float = 20.0
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0")
@@ -83,6 +92,8 @@ class RolloutConfig:
             f"must be a multiple of learn_dt ({self.learn_dt} s)",
         )
         require(self.velocity_factor > 0, "velocity_factor", "must be > 0")
+        require(0 <= self.speed_guard <= 1, "speed_guard", "must be in [0, 1]")
+        require(self.speed_guard_gain >= 0, "speed_guard_gain", "must be >= 0")
         require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")

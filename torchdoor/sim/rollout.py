@@ -99,6 +99,9 @@ def run_rollouts(
     lower = robot.lower + rollout.joint_limit_margin
     upper = robot.upper - rollout.joint_limit_margin
     vel_lim = robot.velocity_limits * rollout.velocity_factor
+    guard = None
+    if rollout.speed_guard > 0:
+        guard = (robot.velocity_limits * rollout.speed_guard, rollout.speed_guard_gain * damping)
     opl = rollout.outer_per_learn
 
     # recorded signals, numpy while stepping (per-world tensor indexing costs more than physics)
@@ -162,7 +165,7 @@ def run_rollouts(
                 tau_c[idx], damping, (n_t.double().numpy()[idx], q_pref[idx], k_null, d_null)
             )
             run = [worlds[i] for i in idx]
-            step_worlds(run, rollout.inner_per_outer, bias, gain)
+            step_worlds(run, rollout.inner_per_outer, bias, gain, guard)
 
             # state after this outer step, for success and fault checks
             mech = np.array([w.mechanism.joint_positions()[:2] for w in run])  # (n, 2)

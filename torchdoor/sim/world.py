@@ -337,7 +337,11 @@ def inner_loop_law(
 
 
 def step_worlds(
-    worlds: Sequence[World], n_steps: int, bias: np.ndarray, gain: np.ndarray
+    worlds: Sequence[World],
+    n_steps: int,
+    bias: np.ndarray,
+    gain: np.ndarray,
+    guard: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n_steps`` inner steps (1)-(2) of K worlds, lock-stepped, with one batched torque law.
 
@@ -348,10 +352,15 @@ def step_worlds(
     in turn is the same physics as stepping each alone; each row's arithmetic does not depend
     on K, so results do not depend on how worlds are grouped.
 
+    With ``guard = (onset, damping)`` (each (7,)), a joint turning faster than ``onset`` rad/s
+    is damped by ``damping`` N m s/rad on the excess, every inner step: the speed guard of
+    :class:`torchdoor.interface.RolloutConfig` (``speed_guard``).
+
     Args:
         worlds: K worlds.
         n_steps: inner steps to run.
         bias: (K, 7) N m; gain: (K, 7, 14).
+        guard: optional ``(onset (7,) rad/s, damping (7,) N m s/rad)``.
 
     Returns:
         ``(q, qdot)`` (K, 7) read at the start of the last step.
@@ -372,8 +381,12 @@ def step_worlds(
             grav.append(inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
             rows.append(q + qd)
         x = np.array(rows)
+        tau = bias + (gain * x[:, None, :]).sum(-1) + grav
+        if guard is not None:
+            qd = x[:, 7:]
+            tau = tau - guard[1] * np.sign(qd) * maximum(np.abs(qd) - guard[0], 0.0)
         # the clip as two ufuncs: bit-identical to np.clip, without its Python-level wrapper
-        tau = minimum(maximum(bias + (gain * x[:, None, :]).sum(-1) + grav, lo), limit)
+        tau = minimum(maximum(tau, lo), limit)
         for step, t in zip(steps, tau.tolist(), strict=True):
             step(t)
     return x[:, :7], x[:, 7:]
