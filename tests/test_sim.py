@@ -27,7 +27,7 @@ from torchdoor.learner import Config, Learner, LearnerConfig
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import World
+from torchdoor.sim.world import World, inner_loop_law, step_worlds
 
 E = 4  # worlds (experiments) in the batched tests
 DATASHEET_TORQUE = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])  # N m
@@ -204,6 +204,38 @@ def test_gravity_compensation_holds_grasped_arm(world: World) -> None:
     assert _hold(world, world.q_grasp, np.zeros(7), attach=True) < 1e-6
     damping = np.asarray(RolloutConfig().joint_damping)
     assert _hold(world, world.q_grasp, damping, attach=True) < 5e-6
+
+
+def test_speed_guard_keeps_a_driven_joint_below_its_limit(world: World) -> None:
+    """Wrist joint 6 of the free arm driven by a constant 2 N m: without the guard it passes its
+    velocity limit within 0.1 s; with the shipped guard (0.7 of the limit, 1.5 N m s/rad) it
+    settles where the guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed
+    form, 0.93 of the limit; one 2 ms step of overshoot to 0.96), without oscillating."""
+    joint = 5
+    cfg = RolloutConfig()
+    damping = np.asarray(cfg.joint_damping, dtype=float)
+    d_g = np.asarray(cfg.speed_guard_damping, dtype=float)
+    limits = world.robot.velocity_limits
+    tau_c = np.zeros((1, 7))
+    tau_c[0, joint] = 2.0
+    bias, gain = inner_loop_law(tau_c, damping)
+    runs = {}
+    for name, guard in (("off", None), ("on", (0.7 * limits, d_g))):
+        if world.constraint is not None:
+            pb.removeConstraint(world.constraint, physicsClientId=world.client)
+            world.constraint = None
+        world.robot.reset(world.q_grasp)
+        speeds = []
+        for _ in range(250):  # 0.5 s
+            step_worlds([world], 1, bias, gain, guard)
+            speeds.append(abs(world.robot.state()[1][joint]))
+        runs[name] = np.array(speeds)
+    world.reset()
+    limit = limits[joint]
+    steady = (2.0 + d_g[joint] * 0.7 * limit) / (damping[joint] + d_g[joint])
+    assert runs["off"][:50].max() > limit
+    assert runs["on"].max() < limit
+    np.testing.assert_allclose(runs["on"][-100:], steady, rtol=0.01)
 
 
 def test_gravity_compensation_free_arm_default_damping(world: World) -> None:

@@ -50,12 +50,14 @@ class RolloutConfig:
         joint_limit_margin: a joint closer than this to its limit ends the roll-out (rad).
         velocity_factor: a joint faster than this times its limit ends the roll-out.
         speed_guard: the inner loop damps every joint turning faster than this fraction of its
-            velocity limit, by ``speed_guard_gain`` times its own damping D on the excess
-            speed, at every inner step (0 = off, the paper's inner loop (1)-(2)). Whatever
-            drives the arm (a learned push, exploration noise, the controller, a mechanism's
-            spring), a joint nearing its limit then meets a resistance that grows with the
-            excess instead of a velocity fault.
-        speed_guard_gain: the guard's damping as a multiple of ``joint_damping`` (per joint).
+            velocity limit by ``speed_guard_damping`` on the excess speed, at every inner step
+            (0 = off, the paper's inner loop (1)-(2)). Whatever drives the arm (a learned push,
+            exploration noise, the controller, a mechanism's spring), a joint nearing its limit
+            meets a resistance that grows with the excess instead of a velocity fault.
+        speed_guard_damping: the guard's damping per joint (N m s/rad): 5 x ``joint_damping``,
+            and none on the last joint, whose inertia is so small that explicit damping at
+            ``dt`` is stable only below ~0.05 N m s/rad (a free wrist joint 6 driven by 2 N m
+            settles at 0.93 of its limit with 1.5, and oscillates with 6).
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
     """
 
@@ -69,7 +71,7 @@ class RolloutConfig:
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
     speed_guard: float = 0.0
-    speed_guard_gain: float = 20.0
+    speed_guard_damping: tuple[float, ...] = (10.0, 10.0, 5.0, 5.0, 2.5, 1.5, 0.0)
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0")
@@ -93,7 +95,10 @@ class RolloutConfig:
         )
         require(self.velocity_factor > 0, "velocity_factor", "must be > 0")
         require(0 <= self.speed_guard <= 1, "speed_guard", "must be in [0, 1]")
-        require(self.speed_guard_gain >= 0, "speed_guard_gain", "must be >= 0")
+        require(len(self.speed_guard_damping) == 7, "speed_guard_damping", "needs 7 values")
+        require(
+            all(d >= 0 for d in self.speed_guard_damping), "speed_guard_damping", "must be >= 0"
+        )
         require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")

@@ -101,7 +101,8 @@ def run_rollouts(
     vel_lim = robot.velocity_limits * rollout.velocity_factor
     guard = None
     if rollout.speed_guard > 0:
-        guard = (robot.velocity_limits * rollout.speed_guard, rollout.speed_guard_gain * damping)
+        onset = robot.velocity_limits * rollout.speed_guard
+        guard = (onset, np.asarray(rollout.speed_guard_damping, dtype=float))
     opl = rollout.outer_per_learn
 
     # recorded signals, numpy while stepping (per-world tensor indexing costs more than physics)
