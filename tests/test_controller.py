@@ -64,7 +64,6 @@ def _cfg(**kw) -> ControllerConfig:
         torques=False,
         power_gate=True,
         ki=0.0,
-        max_joint_speed=0.0,
     )
     base.update(kw)
     return ControllerConfig(**base)
@@ -474,32 +473,6 @@ def test_outer_loop_integral_term_closed_form_reset_and_cap() -> None:
     for k in range(6):
         out = loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.0, q0))
     assert float(out["integral"].abs().max()) == 0.0
-    torch.testing.assert_close(out["wrench"][:, :3], 5.0 * u)
-
-
-@pytest.mark.parametrize("ratio", [0.4, 1.0])
-def test_outer_loop_joint_speed_governor(ratio: float) -> None:
-    """max_joint_speed = 0.5: below it the laws are (6)/(11); at twice it (ratio 1.0) the
-    desired speeds become half the current ones, so both laws brake (closed form)."""
-    cfg = _cfg(torques=True, ko=50.0, omega_d=0.5, max_torque=20.0, max_joint_speed=0.5)
-    u = _unit(torch.tensor([[0.3, -0.4, 0.5]], dtype=F64))
-    a = _unit(torch.tensor([[-0.1, 0.7, 0.2]], dtype=F64))
-    p0 = torch.zeros(1, 3, dtype=F64)
-    q0 = quat.identity(1, dtype=F64)
-    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
-    rho = torch.tensor([ratio], dtype=F64)
-    for k in range(4):
-        out = loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.3, q0), joint_speed=rho)
-    if ratio < 0.5:
-        force, torque = 50.0 * (0.2 - 0.1), 50.0 * (0.5 - 0.3)
-    else:
-        force, torque = 50.0 * (0.05 - 0.1), 50.0 * (0.15 - 0.3)
-    torch.testing.assert_close(out["wrench"][:, :3], force * u)
-    torch.testing.assert_close(out["wrench"][:, 3:], torque * a)
-    # without the joint speeds (or with the governor off) the paper's laws
-    off = OuterLoop(1, _cfg(torques=True, ko=50.0, omega_d=0.5, max_torque=20.0), DT_OUTER, F64)
-    for k in range(4):
-        out = off.observe(*_straight_pose(k, p0, u, 0.1, a, 0.3, q0), joint_speed=rho)
     torch.testing.assert_close(out["wrench"][:, :3], 5.0 * u)
 
 

@@ -60,13 +60,6 @@ class ControllerConfig:
             at most ``max_force``) and drops to zero once the motion stops: a motion that the
             arm's own joint damping holds well below ``v_d`` (the proportional law alone gives
             ``kp v_d`` = 10 N at standstill) is still driven to ``v_d``.
-        max_joint_speed: the speed laws (6) and (11) keep every joint below this fraction of its
-            velocity limit (0 = off, the paper): where the fastest joint turns faster, at a
-            fraction ``rho`` of its limit, the desired speeds become ``speed * max_joint_speed /
-            rho`` (and the same for the angular speed), so the laws brake toward the tool speed
-            at which that joint would turn at the fraction. A mechanism whose motion needs fast
-            joints (a short lever turning the wrist 12 rad per metre of lift) is driven at the
-            speed the arm can follow instead of into a velocity fault.
     """
 
     kp: float = 50.0
@@ -88,7 +81,6 @@ class ControllerConfig:
     torques: bool = False
     power_gate: bool = True
     ki: float = 0.0
-    max_joint_speed: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -101,7 +93,6 @@ class ControllerConfig:
         require(self.pinv_damping >= 0, "pinv_damping", "must be >= 0")
         require(self.gamma_on >= 0, "gamma_on", "must be >= 0")
         require(self.ki >= 0, "ki", "must be >= 0")
-        require(0 <= self.max_joint_speed <= 1, "max_joint_speed", "must be in [0, 1]")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
@@ -127,10 +118,8 @@ def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
     return torch.where(norm > 1e-12, new / norm.clamp_min(1e-12), d)
 
 
-def niemeyer_slotine(
-    d: Tensor, speed: Tensor, gain: float, desired: float, cap: float, limit: Tensor | None = None
-) -> Tensor:
-    """Force (6) or torque (11): ``gain * d * (min(desired, limit) - speed)``.
+def niemeyer_slotine(d: Tensor, speed: Tensor, gain: float, desired: float, cap: float) -> Tensor:
+    """Force (6) or torque (11): ``gain * d * (desired - speed)``.
 
     The speed error is limited to ``[-desired, desired]`` (at most a full brake) and the result
     to norm ``cap``, so a blown-up velocity estimate cannot command a blown-up force.
@@ -141,14 +130,11 @@ def niemeyer_slotine(
         gain: Kp or Ko (N per m/s, or N m per rad/s).
         desired: v_d or omega_d.
         cap: norm limit (N or N m).
-        limit: optional per-world speed limit (B,) below ``desired`` (the joint-speed governor
-            of :class:`ControllerConfig`, ``max_joint_speed``).
 
     Returns:
         (B, 3) force (N) or torque (N m), base frame.
     """
-    aim = desired if limit is None else limit.clamp(max=desired)
-    err = (aim - speed).clamp(-desired, desired)
+    err = (desired - speed).clamp(-desired, desired)
     out = gain * d * err.unsqueeze(-1)
     return clip_norm(out, cap)
 
@@ -244,17 +230,11 @@ class OuterLoop:
         self.integral = torch.zeros(batch, dtype=dtype, device=device)
 
     def observe(
-        self,
-        pos: Tensor,
-        q_wxyz: Tensor,
-        applied: Tensor | None = None,
-        joint_speed: Tensor | None = None,
+        self, pos: Tensor, q_wxyz: Tensor, applied: Tensor | None = None
     ) -> dict[str, Tensor]:
         """Update with the tool pose (B, 3) m and (B, 4) wxyz; returns a dict of (B, ...) tensors.
 
         ``applied`` (B, 6) is the wrench applied during the last outer step (for the power gate).
-        ``joint_speed`` (B,) is the fastest joint's speed as a fraction of its velocity limit
-        (``max_i |qdot_i| / qdot_max,i``), read by the governor ``cfg.max_joint_speed``.
 
         Keys: ``lin_vel`` (B,3) m/s and ``ang_vel`` (B,3) rad/s (finite differences over ``dt``,
         (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
@@ -280,25 +260,14 @@ class OuterLoop:
             driven = power > 0
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
-        v_lim = w_lim = None
-        if cfg.max_joint_speed > 0 and joint_speed is not None:
-            # above the governor's fraction: the tool speeds at which the fastest joint would
-            # turn at exactly that fraction (the tool's twist scales the joint rates linearly)
-            over = joint_speed > cfg.max_joint_speed
-            scale = cfg.max_joint_speed / joint_speed.clamp_min(cfg.max_joint_speed)
-            v_lim = torch.where(over, speed * scale, torch.full_like(speed, cfg.v_d))
-            w_lim = torch.where(over, ang_speed * scale, torch.full_like(speed, cfg.omega_d))
-        force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force, v_lim)
+        force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         integral = torch.zeros_like(force)
         if cfg.ki > 0:
-            push = self._integral_push(speed, moving, v_lim)
-            total = clip_norm(force + push, cfg.max_force)
+            total = clip_norm(force + self._integral_push(speed, moving), cfg.max_force)
             integral = total - force
             force = total
         if cfg.torques:
-            torque = niemeyer_slotine(
-                self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque, w_lim
-            )
+            torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)
         else:
             torque = torch.zeros_like(force)
         return {
@@ -313,11 +282,10 @@ class OuterLoop:
             "integral": torch.cat([integral, torch.zeros_like(integral)], dim=-1),
         }
 
-    def _integral_push(self, speed: Tensor, moving: Tensor, limit: Tensor | None) -> Tensor:
+    def _integral_push(self, speed: Tensor, moving: Tensor) -> Tensor:
         """The integral term's push (B, 3) N along ``d``; updates and resets its state (B,)."""
         cfg = self.cfg
-        aim = cfg.v_d if limit is None else limit.clamp(max=cfg.v_d)
-        err = (aim - speed).clamp(-cfg.v_d, cfg.v_d)
+        err = (cfg.v_d - speed).clamp(-cfg.v_d, cfg.v_d)
         grown = (self.integral + cfg.ki * err * self.dt).clamp(0.0, cfg.max_force)
         self.integral = torch.where(moving, grown, torch.zeros_like(grown))
         return self.d_p * self.integral.unsqueeze(-1)

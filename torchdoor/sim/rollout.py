@@ -142,8 +142,7 @@ def run_rollouts(
             t = step * rollout.outer_dt
             q_t = torch.as_tensor(q, dtype=torch.float32)
             pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
-            joint_speed = torch.as_tensor(np.abs(qd) / robot.velocity_limits, dtype=torch.float32)
-            obs = outer.observe(pos, quat_wxyz, applied, joint_speed.amax(dim=1))
+            obs = outer.observe(pos, quat_wxyz, applied)
             wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
             applied = wrench
             tau_c = joint_torque(J, wrench).double().numpy()
