@@ -36,6 +36,7 @@ controller:
   n_off: 2
   gamma_on: 0.1         # m/rad of angular speed in the moving test, where the controller applies torques
   power_gate: true      # only motions along the applied force count as moving
+  ki: 150.0             # N/m: integral term of (6) while moving: the arm's damping cannot hold a motion far below v_d (0 = the paper)
   null_stiffness: 5.0   # posture keeping (12), N m/rad
   null_damping: 0.5
   torques: false        # the paper's tasks needed forces only
@@ -58,6 +59,7 @@ rollout:
   dt: 0.002             # paper: inner loop 0.002 s
   outer_dt: 0.05        # paper: outer loop 0.05 s
   learn_dt: 0.1         # paper: learning signals at 0.1 s
+  speed_guard: 0.7      # the inner loop damps joints above 0.7 of their velocity limit (0 = the paper)
 costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target

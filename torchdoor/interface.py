@@ -70,7 +70,7 @@ class RolloutConfig:
     joint_limit_margin: float = 0.02
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
-    speed_guard: float = 0.0
+    speed_guard: float = 0.7
     speed_guard_damping: tuple[float, ...] = (10.0, 10.0, 5.0, 5.0, 2.5, 1.5, 0.0)
 
     def __post_init__(self) -> None:
