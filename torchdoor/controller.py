@@ -55,11 +55,12 @@ class ControllerConfig:
             the force applied in the previous outer step (F . v > 0). A handle springing back
             against the robot's push moves the tool against the force and is not amplified.
         ki: integral gain of the translational speed law (N per m of speed error integrated over
-            time; 0 = the paper's proportional law (6)); 150: 7.5 N/s at 0.05 m/s below v_d. While a motion is detected the push
-            along ``d`` grows by ``ki * (v_d - speed) * dt`` per outer step (never below 0,
-            at most ``max_force``) and drops to zero once the motion stops: a motion that the
-            arm's own joint damping holds well below ``v_d`` (the proportional law alone gives
-            ``kp v_d`` = 10 N at standstill) is still driven to ``v_d``.
+            time; 0 = the paper's proportional law (6); 150 adds 7.5 N/s at 0.05 m/s below
+            v_d). While a motion is detected the push along ``d`` grows by ``ki * (v_d -
+            speed) * dt`` per outer step (never below 0, at most ``max_force``) and drops to
+            zero once the motion stops: a motion that the arm's own joint damping holds well
+            below ``v_d`` (the proportional law alone gives ``kp v_d`` = 10 N at standstill)
+            is still driven to ``v_d``.
     """
 
     kp: float = 50.0
