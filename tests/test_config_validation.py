@@ -256,6 +256,21 @@ CASES: list[Case] = [
         "'weights', 'time'",
     ),
     ("learn-bad-blend", "learn", _mut("policy.blend", "mix"), "policy.blend", "'switch', 'add'"),
+    ("learn-negative-ki", "learn", _mut("controller.ki", -1.0), "controller.ki", "must be >= 0"),
+    (
+        "learn-guard-above-limit",
+        "learn",
+        _mut("rollout.speed_guard", 1.5),
+        "rollout.speed_guard",
+        "must be in [0, 1]",
+    ),
+    (
+        "learn-guard-damping-length",
+        "learn",
+        _mut("rollout.speed_guard_damping", [1.0, 2.0]),
+        "rollout.speed_guard_damping",
+        "needs 7 values",
+    ),
     ("learn-scalar-section", "learn", _mut("learner", 5), "learner", "expected a mapping"),
     (
         "learn-list-for-tuple",
