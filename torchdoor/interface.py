@@ -56,8 +56,9 @@ class RolloutConfig:
             meets a resistance that grows with the excess instead of a velocity fault.
         speed_guard_damping: the guard's damping per joint (N m s/rad): 5 x ``joint_damping``,
             and none on the last joint, whose inertia is so small that explicit damping at
-            ``dt`` is stable only below ~0.05 N m s/rad (a free wrist joint 6 driven by 2 N m
-            settles at 0.93 of its limit with 1.5, and oscillates with 6).
+            ``dt`` is stable only below ~0.09 N m s/rad (2 I / dt with the flange's
+            8.8e-5 kg m^2); a free wrist joint 6 driven by 2 N m settles at 0.93 of its limit
+            with 1.5, and oscillates with 6.
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
     """
 
