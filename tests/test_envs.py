@@ -168,3 +168,22 @@ def test_make_env_from_yaml_and_reset_is_deterministic() -> None:
             np.testing.assert_array_equal(x, y)
     finally:
         env.close()
+
+
+def test_env_inner_loop_has_the_rollouts_speed_guard() -> None:
+    """The env steps the arm with the speed guard :func:`run_rollouts` uses (0.7 of each joint's
+    limit, the configured damping), and without it when ``rollout.speed_guard`` is 0."""
+    from torchdoor.learner import load_config
+
+    env = DoorEnv("door", episode_length=0.5)
+    off = DoorEnv(
+        "door", episode_length=0.5, config=load_config(overrides=["rollout.speed_guard=0"])
+    )
+    try:
+        onset, damping = env._guard
+        np.testing.assert_allclose(onset, 0.7 * env.world.robot.velocity_limits)
+        np.testing.assert_allclose(damping, env.cfg.rollout.speed_guard_damping)
+        assert off._guard is None
+    finally:
+        env.close()
+        off.close()

@@ -177,6 +177,7 @@ class DoorEnv(_EnvBase):
         # torques, the wrist armature of its World and the torque cap the damped wrist allows)
         damping = rc.damping_for(self.task.learn_torques)
         self.world = World(self.task, self.cfg.physics, dt=self.cfg.rollout.dt)
+        self._guard = rc.speed_guard_for(self.world.robot.velocity_limits)
         if self.task.learn_torques:
             self.max_torque = min(
                 self.max_torque,
@@ -315,7 +316,7 @@ class DoorEnv(_EnvBase):
         posture = (n_t, self.world.q_grasp, k_null, d_null)
         pos_before = self._pos.copy()
         for _ in range(self.inner_per_outer):
-            self.world.inner_step(tau_c, self._damping, posture)
+            self.world.inner_step(tau_c, self._damping, posture, self._guard)
         self._step += 1
         self._t = self._step * self.outer_dt
 

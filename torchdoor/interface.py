@@ -17,6 +17,7 @@ names for existing imports.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torch import Tensor
@@ -114,6 +115,16 @@ class RolloutConfig:
     def damping_for(self, learn_torques: bool) -> tuple[float, ...]:
         """Inner-loop damping D (7,) N m s/rad of a task that does / does not learn torques."""
         return self.torque_joint_damping if learn_torques else self.joint_damping
+
+    def speed_guard_for(self, velocity_limits: Any) -> tuple[Any, Any] | None:
+        """The inner loop's speed guard ``(onset (7,) rad/s, damping (7,) N m s/rad)`` for an
+        arm with these joint velocity limits (rad/s), as numpy arrays; None when it is off."""
+        if self.speed_guard <= 0:
+            return None
+        import numpy as np
+
+        onset = np.asarray(velocity_limits, dtype=float) * self.speed_guard
+        return onset, np.asarray(self.speed_guard_damping, dtype=float)
 
     @property
     def n_learn(self) -> int:

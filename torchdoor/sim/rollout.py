@@ -99,10 +99,7 @@ def run_rollouts(
     lower = robot.lower + rollout.joint_limit_margin
     upper = robot.upper - rollout.joint_limit_margin
     vel_lim = robot.velocity_limits * rollout.velocity_factor
-    guard = None
-    if rollout.speed_guard > 0:
-        onset = robot.velocity_limits * rollout.speed_guard
-        guard = (onset, np.asarray(rollout.speed_guard_damping, dtype=float))
+    guard = rollout.speed_guard_for(robot.velocity_limits)
     opl = rollout.outer_per_learn
 
     # recorded signals, numpy while stepping (per-world tensor indexing costs more than physics)

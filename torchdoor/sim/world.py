@@ -258,6 +258,7 @@ class World:
         tau_c: np.ndarray,
         damping: np.ndarray,
         posture: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+        guard: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """One inner-loop step (1)-(2) of this world alone (see :func:`step_worlds`).
 
@@ -269,6 +270,8 @@ class World:
                 ``N^T (stiffness (q_pref - q) - damping qdot)`` (the numpy form of
                 :func:`torchdoor.controller.posture_torque`) with the projector held from
                 the outer loop.
+            guard: optional speed guard ``(onset (7,) rad/s, damping (7,) N m s/rad)``, as
+                :func:`step_worlds` takes it.
 
         Returns:
             ``(q, qdot)`` read at the start of the step (7,), (7,).
@@ -278,7 +281,7 @@ class World:
             np.asarray(damping, dtype=float),
             None if posture is None else (posture[0][None], posture[1][None], *posture[2:]),
         )
-        q, qd = step_worlds([self], 1, bias, gain)
+        q, qd = step_worlds([self], 1, bias, gain, guard)
         return q[0], qd[0]
 
     def grasp_error(self) -> float:
