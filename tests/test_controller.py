@@ -476,6 +476,27 @@ def test_outer_loop_integral_term_closed_form_reset_and_cap() -> None:
     torch.testing.assert_close(out["wrench"][:, :3], 5.0 * u)
 
 
+def test_integral_term_follows_translation_where_torques_act() -> None:
+    """With torques on, a knob turned in place (0.6 rad/s, the tool creeping at 2 mm/s, below
+    v_off) is a motion (``gamma_on``) but winds no integral up; the same loop translating at
+    0.1 m/s grows it by ki (v_d - v) dt per step once the translation itself counts as moving
+    (n_on = 2)."""
+    ki = 100.0
+    cfg = _cfg(ki=ki, torques=True, gamma_on=0.1, power_gate=False)
+    u = _unit(torch.tensor([[0.3, -0.4, 0.5]], dtype=F64))
+    a = torch.tensor([[0.0, 0.0, 1.0]], dtype=F64)
+    p0, q0 = torch.zeros(1, 3, dtype=F64), quat.identity(1, dtype=F64)
+    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
+    turning = [loop.observe(*_straight_pose(k, p0, u, 0.002, a, 0.6, q0)) for k in range(8)]
+    assert bool(turning[-1]["moving"])
+    assert max(float(o["integral"].abs().max()) for o in turning) == 0.0
+    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
+    outs = [loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.3, q0)) for k in range(6)]
+    for k, out in enumerate(outs):
+        integral = ki * (0.2 - 0.1) * DT_OUTER * max(k - 1, 0)
+        torch.testing.assert_close(out["integral"][:, :3], integral * u)
+
+
 def test_outer_loop_power_gate() -> None:
     """Motion along the applied force counts as moving; motion against it (spring-back) not."""
     cfg = _cfg(power_gate=True)

@@ -60,7 +60,11 @@ class ControllerConfig:
             speed) * dt`` per outer step (never below 0, at most ``max_force``) and drops to
             zero once the motion stops: a motion that the arm's own joint damping holds well
             below ``v_d`` (the proportional law alone gives ``kp v_d`` = 10 N at standstill)
-            is still driven to ``v_d``.
+            is still driven to ``v_d``. Where the controller applies torques (``torques``),
+            the term grows only while the tool itself translates (the moving test on ``speed``
+            alone): a knob turned in place is a motion with no translational speed, whose
+            full speed error would otherwise wind the push up to ``max_force`` against the
+            still-latched mechanism.
     """
 
     kp: float = 50.0
@@ -228,6 +232,9 @@ class OuterLoop:
         self.prev_pos: Tensor | None = None
         self.prev_quat: Tensor | None = None
         self.detector = MovingDetector(batch, cfg, device)
+        # the integral term follows translation alone: where torques act, a knob turned in
+        # place is "moving" with the tool standing still, and (6)'s speed error would wind up
+        self.translating = MovingDetector(batch, cfg, device) if cfg.torques else None
         self.integral = torch.zeros(batch, dtype=dtype, device=device)
 
     def observe(
@@ -264,7 +271,11 @@ class OuterLoop:
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         integral = torch.zeros_like(force)
         if cfg.ki > 0:
-            total = clip_norm(force + self._integral_push(speed, moving), cfg.max_force)
+            grows = moving
+            if self.translating is not None:
+                lin_driven = None if driven is None else (applied[:, :3] * lin_vel).sum(-1) > 0
+                grows = moving & self.translating.update(speed, lin_driven)
+            total = clip_norm(force + self._integral_push(speed, grows), cfg.max_force)
             integral = total - force
             force = total
         if cfg.torques:
