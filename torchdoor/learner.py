@@ -60,7 +60,11 @@ class LearnerConfig:
             (policy + noise) plus a ridge fit of what the controller added, on the auxiliary
             phase at which each wrench was applied; kernels the roll-out never reached keep
             the exploration weights instead of being re-timed.
-        ridge: regulariser of the ``aligned`` residual fit (toward no change).
+        ridge: regulariser of the ``aligned`` residual fit (toward no change). It shrinks
+            what the controller added most where few samples carry it: a 0.9 s controller push
+            of an unlatching, on a successful roll-out's phase, is replayed at 67 % of its
+            force with 1.0 and at 82 % with 0.3 (``tests/test_encode.py``) — at 1.0 greedy
+            replays stopped short of unlatching where exploration had opened the mechanism.
         prior_shrink: while no stored roll-out of an experiment has succeeded, its updated
             weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
             profile), so a policy that found nothing does not random-walk into pushing against
@@ -100,7 +104,7 @@ class LearnerConfig:
     update: Literal["per_step", "episodic"] = "per_step"
     time_weighting: bool = True
     encode: Literal["time", "aligned"] = "aligned"
-    ridge: float = 1.0
+    ridge: float = 0.3
     prior_shrink: float = 0.15
     phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
