@@ -18,8 +18,8 @@ def _learner(ridge: float) -> Learner:
 
 def _rollout(learner: Learner) -> tuple[torch.Tensor, torch.Tensor]:
     """A successful roll-out's phase (0.88 -> 0.22 over 1.7 s, then held: the padding after it
-    opened) and its applied wrench: the plan's profile plus a 20 N controller push along x
-    during the 0.9 s of the unlatching (samples 2-10)."""
+    opened) and a zero applied wrench (E, T, 6) that each test fills: a 20 N controller push
+    along x during the 0.9 s of the unlatching (samples 2-10), on top of the plan's profile."""
     T = learner.T
     s = torch.cat([torch.linspace(0.88, 0.22, 17), torch.full((T - 17,), 0.22)])
     return s, torch.zeros(2, T, 6)

@@ -17,8 +17,8 @@ names for existing imports.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -116,13 +116,11 @@ class RolloutConfig:
         """Inner-loop damping D (7,) N m s/rad of a task that does / does not learn torques."""
         return self.torque_joint_damping if learn_torques else self.joint_damping
 
-    def speed_guard_for(self, velocity_limits: Any) -> tuple[Any, Any] | None:
+    def speed_guard_for(self, velocity_limits: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """The inner loop's speed guard ``(onset (7,) rad/s, damping (7,) N m s/rad)`` for an
         arm with these joint velocity limits (rad/s), as numpy arrays; None when it is off."""
         if self.speed_guard <= 0:
             return None
-        import numpy as np
-
         onset = np.asarray(velocity_limits, dtype=float) * self.speed_guard
         return onset, np.asarray(self.speed_guard_damping, dtype=float)
 
