@@ -211,6 +211,29 @@ def test_prior_shrink_pulls_an_unsuccessful_policy_toward_zero() -> None:
     assert torch.allclose(shrunk.weights[1], plain.weights[1])  # succeeded: untouched
 
 
+def test_prior_shrink_torque_pulls_the_torque_dimensions_on_their_own() -> None:
+    """With torques learned (D = 6), forces are scaled by 1 - prior_shrink and torques by
+    1 - prior_shrink_torque while nothing succeeded; a success leaves both untouched."""
+    from rollout_results import synthetic_result
+
+    from torchdoor.learner import Learner
+
+    cfg = load_config(overrides=["learner.prior_shrink=0.2", "learner.prior_shrink_torque=0.6"])
+    off = load_config(overrides=["learner.prior_shrink=0", "learner.prior_shrink_torque=0"])
+    E, T = 2, cfg.rollout.n_learn
+    g = torch.Generator().manual_seed(1)
+    result = synthetic_result(
+        torch.tensor([False, True]), T, wrench=torch.randn(E, T, 6, generator=g)
+    )
+    shrunk, plain = Learner(cfg, 0.3, E, n_dims=6), Learner(off, 0.3, E, n_dims=6)
+    for L in (shrunk, plain):
+        L.learn_from(result, L.plan())
+    assert plain.weights[0].abs().min() > 0
+    assert torch.allclose(shrunk.weights[0, :3], 0.8 * plain.weights[0, :3])
+    assert torch.allclose(shrunk.weights[0, 3:], 0.4 * plain.weights[0, 3:])
+    assert torch.allclose(shrunk.weights[1], plain.weights[1])
+
+
 @pytest.mark.parametrize("where", ["/etc/passwd/run", "/proc/torchdoor-run", "FILE"])
 def test_unwritable_logdir_exits_2_naming_it(
     where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -69,6 +69,12 @@ class LearnerConfig:
             weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
             profile), so a policy that found nothing does not random-walk into pushing against
             stops. 0 = off.
+        prior_shrink_torque: the same pull for the torque dimensions of tasks that learn
+            torques. A knob's stop is found by the arm's own compliance: a torque against it
+            twists the wrist a little, the moving test counts that rotation and (11) adds to
+            it, so an experiment that has found nothing drifts into twisting the wrong way
+            (traced: -0.54 N m about the knob axis after 20 roll-outs) while its noise no
+            longer starts the twist.
         phase_weights: how the stored roll-outs are weighted in the auxiliary phase (22):
             ``cost`` — by ``1 / c_t``, the paper; ``pi2`` — by their PI² (episodic)
             probabilities ``exp(-h (J - min J) / (max J - min J))``, the same eliteness that
@@ -106,6 +112,7 @@ class LearnerConfig:
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 0.3
     prior_shrink: float = 0.15
+    prior_shrink_torque: float = 0.15
     phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
     greedy_every: int = 1
@@ -122,6 +129,7 @@ class LearnerConfig:
         require(self.h > 0, "h", "must be > 0")
         require(self.ridge >= 0, "ridge", "must be >= 0")
         require(0 <= self.prior_shrink < 1, "prior_shrink", "must be in [0, 1)")
+        require(0 <= self.prior_shrink_torque < 1, "prior_shrink_torque", "must be in [0, 1)")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
 
@@ -375,9 +383,12 @@ class Learner:
         self.found_at = torch.where(
             (self.found_at < 0) & found, self.rollout_index + 1, self.found_at
         )
-        if self.cfg.learner.prior_shrink > 0:
-            keep = torch.where(found, 1.0, 1.0 - self.cfg.learner.prior_shrink)
-            new = new * keep.view(-1, 1, 1)
+        lc = self.cfg.learner
+        if lc.prior_shrink > 0 or (self.D > 3 and lc.prior_shrink_torque > 0):
+            shrink = [lc.prior_shrink] * 3 + [lc.prior_shrink_torque] * (self.D - 3)
+            pull = torch.tensor([1.0 - x for x in shrink]).view(-1, 1)  # (D, 1)
+            keep = torch.where(found.view(-1, 1, 1), 1.0, pull)  # (E, D, 1)
+            new = new * keep
         has = self.sampler.valid.any(-1)
         self.weights = torch.where(has.view(-1, 1, 1), new, self.weights)
         rec = CycleRecord(

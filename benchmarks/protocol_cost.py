@@ -1,0 +1,104 @@
+"""Cost of the one-seed protocol: wall time and peak memory of the whole process tree.
+
+Runs ``benchmarks/protocol.py`` (the paper's five tasks by default, one seed, 20 experiments x
+20 roll-outs, 2 worker processes) in a child process with a fresh record folder, and samples
+the resident memory of that child and all its descendants (the simulator's worker processes)
+from ``/proc`` every 0.2 s. Prints a table with the wall time per task and in total and the
+peak summed RSS (MiB), against the issue's budget (5 min, 2 GB). Linux only (``/proc``).
+
+    python benchmarks/protocol_cost.py                       # five tasks, seed 0
+    python benchmarks/protocol_cost.py --tasks door --seed 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+FIVE = ["door", "sliding_door", "cabinet_door", "drawer", "flap"]
+
+
+def _children() -> dict[int, list[int]]:
+    """Parent pid -> child pids of every process visible in /proc."""
+    tree: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])
+        tree.setdefault(ppid, []).append(int(entry))
+    return tree
+
+
+def tree_rss(root: int) -> int:
+    """Summed resident set size (bytes) of ``root`` and all its descendants."""
+    tree = _children()
+    total, todo = 0, [root]
+    while todo:
+        pid = todo.pop()
+        todo.extend(tree.get(pid, []))
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            total += int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE
+    return total
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--tasks", nargs="+", default=FIVE)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("-e", "--experiments", type=int, default=20)
+    ap.add_argument("-r", "--rollouts", type=int, default=20)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = ap.parse_args()
+
+    protocol = Path(__file__).with_name("protocol.py")
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, str(protocol), "--tasks", *args.tasks, "--seeds", str(args.seed)]
+        cmd += ["--workers", str(args.workers), "--out", out]
+        cmd += ["-e", str(args.experiments), "-r", str(args.rollouts)]
+        for s in args.set:
+            cmd += ["--set", s]
+        t0 = time.monotonic()
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        peak = [0]
+
+        def sample() -> None:
+            while proc.poll() is None:
+                peak[0] = max(peak[0], tree_rss(proc.pid))
+                time.sleep(0.2)
+
+        sampler = threading.Thread(target=sample, daemon=True)
+        sampler.start()
+        log, _ = proc.communicate()
+        wall = time.monotonic() - t0
+        sampler.join()
+        if proc.returncode != 0:
+            sys.exit(f"protocol.py failed (exit {proc.returncode}):\n{log[-4000:]}")
+        records = [json.loads(p.read_text()) for p in sorted(Path(out).glob("*.json"))]
+
+    size = f"{args.experiments} x {args.rollouts}"
+    print(f"one-seed protocol, seed {args.seed}, {args.workers} workers, {size} per task\n")
+    print("| task | learned | wall time |")
+    print("|---|---|---|")
+    for r in records:
+        k = sum(kind == "learned" for kind in r["kinds"])
+        print(f"| {r['task']} | {k}/{len(r['kinds'])} | {r['wall_time_s']:.0f} s |")
+    print(f"\ntotal wall time {wall:.0f} s ({wall / 60:.2f} min; budget 5 min)")
+    print(f"peak memory of the process tree {peak[0] / 2**20:.0f} MiB (budget 2 GB)")
+
+
+if __name__ == "__main__":
+    main()
