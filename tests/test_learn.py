@@ -44,6 +44,27 @@ def test_learns_a_mechanism_it_was_not_tuned_on(tmp_path: Path) -> None:
     assert sum(s["final_greedy_success"]) >= 3
 
 
+@pytest.mark.slow
+def test_learns_to_turn_a_knob(tmp_path: Path) -> None:
+    """A task that learns torques (the room door's round knob must be twisted before the door
+    is pulled): the shipped learn.yaml learns it, with no exploration roll-out faulted."""
+    res = run(
+        load_task("knob_door"),
+        _quick_config(8),
+        4,
+        2,
+        0,
+        tmp_path,
+        progress=False,
+        tensorboard=False,
+    )
+    s = res.summary
+    print("knob_door, 4 x 8:", s["rollouts_to_learn"], s["outcomes"])
+    assert s["success_rate"] >= 0.75
+    assert sum(s["final_greedy_success"]) >= 3
+    assert s["exploration_faults"] == 0
+
+
 def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     out = tmp_path / "run"
     code = main(
