@@ -70,11 +70,12 @@ class LearnerConfig:
             profile), so a policy that found nothing does not random-walk into pushing against
             stops. 0 = off.
         prior_shrink_torque: the same pull for the torque dimensions of tasks that learn
-            torques. A knob's stop is found by the arm's own compliance: a torque against it
-            twists the wrist a little, the moving test counts that rotation and (11) adds to
-            it, so an experiment that has found nothing drifts into twisting the wrong way
-            (traced: -0.54 N m about the knob axis after 20 roll-outs) while its noise no
-            longer starts the twist.
+            torques, stronger: a torque against a knob's stop twists the compliant wrist a
+            little, the moving test counts that rotation and (11) adds to it, so an experiment
+            that has found nothing drifts into twisting the wrong way while its noise no longer
+            starts the twist (drawer knob seed 7, experiment 0, traced: -0.54 N m about the knob
+            axis after 20 roll-outs, the knob never past 0.06 rad). At 0.5 the torque search
+            stays centred near no torque: knob tasks seeds 0-4, 196/200 -> 200/200 learned.
         phase_weights: how the stored roll-outs are weighted in the auxiliary phase (22):
             ``cost`` — by ``1 / c_t``, the paper; ``pi2`` — by their PI² (episodic)
             probabilities ``exp(-h (J - min J) / (max J - min J))``, the same eliteness that
@@ -112,7 +113,7 @@ class LearnerConfig:
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 0.3
     prior_shrink: float = 0.15
-    prior_shrink_torque: float = 0.15
+    prior_shrink_torque: float = 0.5
     phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
     greedy_every: int = 1
