@@ -61,9 +61,10 @@ def test_an_update_that_breaks_a_working_policy_is_undone() -> None:
     for _ in range(3):
         sim.greedy_plans.clear()
         rec = learner.cycle(sim)
-        # the candidate was evaluated, failed where it moved, and the incumbent ran again
-        assert len(sim.greedy_plans) == 2
-        assert torch.equal(sim.greedy_plans[1].weights, kept)
+        # the candidate was evaluated and failed where it moved; the incumbent's recorded
+        # greedy roll-out stands in for it (no second roll-out)
+        assert len(sim.greedy_plans) == 1
+        assert not torch.equal(sim.greedy_plans[0].weights, kept)
         assert torch.equal(learner.weights, kept)
         assert rec.greedy["success"].all()
     assert learner.rollouts_to_learn() == [1, 1, 1]
@@ -102,6 +103,29 @@ def test_incumbent_survives_a_checkpoint() -> None:
     b.load_state_dict(a.state_dict())
     assert torch.equal(b.has_incumbent, a.has_incumbent)
     assert torch.equal(b.policy_plan().weights, a.policy_plan().weights)
+
+
+def test_the_recorded_incumbent_result_survives_a_checkpoint() -> None:
+    """A resumed learner keeps the incumbent's greedy result; one resumed from a checkpoint
+    without it runs the incumbent once, then reuses that result."""
+    a = _learner(elitist=True)
+    sim = ScriptedSim(a.T)
+    a.cycle(sim)
+    b = _learner(elitist=True)
+    b.load_state_dict(a.state_dict())
+    assert a.incumbent_result is not None and b.incumbent_result is not None
+    assert torch.equal(b.incumbent_result.success, a.incumbent_result.success)
+    old = a.state_dict()
+    del old["incumbent_result"]
+    c = _learner(elitist=True)
+    c.load_state_dict(old)
+    sim.only = c.weights.clone()  # only the incumbent succeeds from now on
+    for _ in range(2):
+        sim.greedy_plans.clear()
+        rec = c.cycle(sim)
+        assert rec.greedy["success"].all()
+    # the second cycle: the candidate only (the first also re-ran the incumbent)
+    assert len(sim.greedy_plans) == 1
 
 
 def test_noise_decays_from_each_experiments_first_success() -> None:

@@ -87,8 +87,10 @@ class LearnerConfig:
             succeeded, that policy (its weights and the phase tables it was evaluated with) is
             its incumbent: an updated policy replaces it only if its own greedy roll-out
             succeeds too; otherwise the update is undone (the roll-outs stay in the sampler)
-            and the incumbent is evaluated again in its place. ``False`` = the paper's plain
-            PI², where an update can lose a policy that worked.
+            and the incumbent's recorded greedy roll-out stands as the evaluation (a roll-out
+            is a pure function of its plan: running it again gave the same result, at the cost
+            of one more roll-out of every world). ``False`` = the paper's plain PI², where an
+            update can lose a policy that worked.
         greedy_elite: where an experiment has no working policy yet, its greedy roll-out
             failed and a stored exploration roll-out succeeded, the cheapest such roll-out
             (its encoded wrench, with the sampler's phase tables) is replayed greedily as a
@@ -217,6 +219,8 @@ class Learner:
         # the incumbent greedy policy of each experiment (``LearnerConfig.elitist``)
         self.incumbent = self._greedy_plan()
         self.has_incumbent = torch.zeros(self.E, dtype=torch.bool)
+        # the incumbent's greedy roll-out, recorded when it was accepted (None until then)
+        self.incumbent_result: RolloutResult | None = None
         # roll-out index at which each experiment first stored a success (-1: not yet)
         self.found_at = torch.full((self.E,), -1, dtype=torch.long)
         self.history: list[CycleRecord] = []
@@ -457,22 +461,22 @@ class Learner:
         self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
     ) -> RolloutResult:
         """Elitist acceptance: a candidate whose greedy roll-out succeeded becomes the incumbent;
-        where it failed and an incumbent exists, the update is undone and the incumbent is
-        evaluated again (one more roll-out of every world, only in cycles where that happens).
-        Returns the greedy result of the policy each experiment keeps."""
+        where it failed and an incumbent exists, the update is undone and the incumbent's
+        recorded greedy roll-out stands in for it. Returns the greedy result of the policy each
+        experiment keeps."""
+        if self.incumbent_result is None and bool(self.has_incumbent.any()):
+            # resumed from a checkpoint that did not record it: the roll-out is deterministic
+            self.incumbent_result = sim.run(self.incumbent)
         ok = g.success & (g.fault == FAULT_NONE)
         reject = self.has_incumbent & ~ok
         self.incumbent = _select_plan(ok, candidate, self.incumbent)
+        kept = g if self.incumbent_result is None else self.incumbent_result
+        self.incumbent_result = _select_result(ok, g, kept)
         self.has_incumbent = self.has_incumbent | ok
         if not bool(reject.any()):
             return g
         self.weights = torch.where(reject.view(-1, 1, 1), self.incumbent.weights, self.weights)
-        again = sim.run(self.incumbent)
-        # an incumbent that no longer succeeds (it should: the simulation is deterministic) is
-        # dropped rather than kept on trust
-        lost = reject & ~(again.success & (again.fault == FAULT_NONE))
-        self.has_incumbent = self.has_incumbent & ~lost
-        return _select_result(reject, again, g)
+        return _select_result(reject, self.incumbent_result, g)
 
     # ------------------------------------------------------------------ results
     def greedy_success_matrix(self) -> tuple[list[int], Tensor]:
@@ -507,6 +511,9 @@ class Learner:
             "history": [dataclasses.asdict(h) for h in self.history],
             "incumbent": dataclasses.asdict(self.incumbent),
             "has_incumbent": self.has_incumbent.clone(),
+            "incumbent_result": (
+                None if self.incumbent_result is None else dataclasses.asdict(self.incumbent_result)
+            ),
             "found_at": self.found_at.clone(),
         }
 
@@ -520,6 +527,8 @@ class Learner:
             self.incumbent = RolloutPlan(**state["incumbent"])
             self.has_incumbent = state["has_incumbent"].clone()
             self.found_at = state["found_at"].clone()
+            kept = state.get("incumbent_result")
+            self.incumbent_result = None if kept is None else RolloutResult(**kept)
 
 
 def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
