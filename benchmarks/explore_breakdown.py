@@ -11,8 +11,9 @@ experiment (where the policy has learned little and exploration does the work):
 * ``opened | started``: of those that started, the fraction carried to the target;
 
 and the ratio of the two folders' mean roll-outs to learn (an experiment that never learned
-counts as R + 1). It splits the controller's advantage into its two parts: starting the
-unlatching motion, and carrying a started motion to the target.
+counts as R + 1), over the seeds every folder has for that task. It splits the controller's
+advantage into its two parts: starting the unlatching motion, and carrying a started motion to
+the target.
 
     python benchmarks/explore_breakdown.py /tmp/with /tmp/noise_only
 """
@@ -57,6 +58,7 @@ def main() -> None:
 
     by_folder: dict[Path, dict[str, list[dict]]] = {}
     for folder in args.folders:
+        by_folder[folder] = {}
         for path in sorted(folder.glob("*.json")):
             rec = json.loads(path.read_text())
             by_folder.setdefault(folder, {}).setdefault(rec["task"], []).append(rec)
@@ -74,8 +76,12 @@ def main() -> None:
     for task in tasks:
         target = load_task(task).target
         means = []
+        common = set.intersection(*({r["seed"] for r in v[task]} for v in by_folder.values()))
+        if not common:
+            print(f"| {task} | no seed in every folder | | | | |")
+            continue
         for folder, name in zip(args.folders, names, strict=True):
-            recs = by_folder[folder][task]
+            recs = [r for r in by_folder[folder][task] if r["seed"] in common]
             parts = [breakdown(r, target, args.first, args.frac) for r in recs]
             n = sum(p[2] for p in parts)
             started = sum(p[0] * p[2] for p in parts) / n

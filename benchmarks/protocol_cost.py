@@ -2,9 +2,10 @@
 
 Runs ``benchmarks/protocol.py`` (the paper's five tasks by default, one seed, 20 experiments x
 20 roll-outs, 2 worker processes) in a child process with a fresh record folder, and samples
-the resident memory of that child and all its descendants (the simulator's worker processes)
-from ``/proc`` every 0.2 s. Prints a table with the wall time per task and in total and the
-peak summed RSS (MiB), against the issue's budget (5 min, 2 GB). Linux only (``/proc``).
+the memory of that child and all its descendants (the simulator's worker processes) from
+``/proc`` every 0.2 s, as the sum of their proportional set sizes (PSS: shared library pages
+counted once, not once per process). Prints a table with the wall time per task and in total
+and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux only (``/proc``).
 
     python benchmarks/protocol_cost.py                       # five tasks, seed 0
     python benchmarks/protocol_cost.py --tasks door --seed 3
@@ -42,15 +43,28 @@ def _children() -> dict[int, list[int]]:
     return tree
 
 
-def tree_rss(root: int) -> int:
-    """Summed resident set size (bytes) of ``root`` and all its descendants."""
+def _pss(pid: int) -> int:
+    """Proportional set size (bytes) of one process: its private pages plus its share of pages
+    it shares (torch's libraries in every worker count once over all of them, not per process).
+    Falls back to the resident set size where ``smaps_rollup`` is missing."""
+    try:
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE
+
+
+def tree_memory(root: int) -> int:
+    """Summed proportional set size (bytes) of ``root`` and all its descendants."""
     tree = _children()
     total, todo = 0, [root]
     while todo:
         pid = todo.pop()
         todo.extend(tree.get(pid, []))
         with contextlib.suppress(OSError, IndexError, ValueError):
-            total += int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE
+            total += _pss(pid)
     return total
 
 
@@ -77,7 +91,7 @@ def main() -> None:
 
         def sample() -> None:
             while proc.poll() is None:
-                peak[0] = max(peak[0], tree_rss(proc.pid))
+                peak[0] = max(peak[0], tree_memory(proc.pid))
                 time.sleep(0.2)
 
         sampler = threading.Thread(target=sample, daemon=True)
@@ -97,7 +111,7 @@ def main() -> None:
         k = sum(kind == "learned" for kind in r["kinds"])
         print(f"| {r['task']} | {k}/{len(r['kinds'])} | {r['wall_time_s']:.0f} s |")
     print(f"\ntotal wall time {wall:.0f} s ({wall / 60:.2f} min; budget 5 min)")
-    print(f"peak memory of the process tree {peak[0] / 2**20:.0f} MiB (budget 2 GB)")
+    print(f"peak memory of the process tree (PSS) {peak[0] / 2**20:.0f} MiB (budget 2 GB)")
 
 
 if __name__ == "__main__":

@@ -120,12 +120,11 @@ def test_the_recorded_incumbent_result_survives_a_checkpoint() -> None:
     c = _learner(elitist=True)
     c.load_state_dict(old)
     sim.only = c.weights.clone()  # only the incumbent succeeds from now on
-    for _ in range(2):
+    for expected in (2, 1):  # the first cycle also re-runs the incumbent, the next one not
         sim.greedy_plans.clear()
         rec = c.cycle(sim)
         assert rec.greedy["success"].all()
-    # the second cycle: the candidate only (the first also re-ran the incumbent)
-    assert len(sim.greedy_plans) == 1
+        assert len(sim.greedy_plans) == expected
 
 
 def test_noise_decays_from_each_experiments_first_success() -> None:

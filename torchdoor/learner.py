@@ -66,9 +66,9 @@ class LearnerConfig:
             force with 1.0 and at 82 % with 0.3 (``tests/test_encode.py``) — at 1.0 greedy
             replays stopped short of unlatching where exploration had opened the mechanism.
         prior_shrink: while no stored roll-out of an experiment has succeeded, its updated
-            weights are scaled by ``1 - prior_shrink`` (a pull back toward the initial zero
-            profile), so a policy that found nothing does not random-walk into pushing against
-            stops. 0 = off.
+            force weights (all weights of a force-only task) are scaled by
+            ``1 - prior_shrink`` (a pull back toward the initial zero profile), so a policy
+            that found nothing does not random-walk into pushing against stops. 0 = off.
         prior_shrink_torque: the same pull for the torque dimensions of tasks that learn
             torques, stronger: a torque against a knob's stop twists the compliant wrist a
             little, the moving test counts that rotation and (11) adds to it, so an experiment
