@@ -58,10 +58,10 @@ def main() -> None:
 
     by_folder: dict[Path, dict[str, list[dict]]] = {}
     for folder in args.folders:
-        by_folder[folder] = {}
+        records = by_folder[folder] = {}
         for path in sorted(folder.glob("*.json")):
             rec = json.loads(path.read_text())
-            by_folder.setdefault(folder, {}).setdefault(rec["task"], []).append(rec)
+            records.setdefault(rec["task"], []).append(rec)
     tasks = sorted(set.intersection(*(set(v) for v in by_folder.values())))
     if not tasks:
         raise SystemExit("no task has records in every folder")

@@ -88,8 +88,8 @@ class LearnerConfig:
             its incumbent: an updated policy replaces it only if its own greedy roll-out
             succeeds too; otherwise the update is undone (the roll-outs stay in the sampler)
             and the incumbent's recorded greedy roll-out stands as the evaluation (a roll-out
-            is a pure function of its plan: running it again gave the same result, at the cost
-            of one more roll-out of every world). ``False`` = the paper's plain PI², where an
+            is a pure function of its plan: re-running it, which cost one more roll-out of
+            every world, gave the same result). ``False`` = the paper's plain PI², where an
             update can lose a policy that worked.
         greedy_elite: where an experiment has no working policy yet, its greedy roll-out
             failed and a stored exploration roll-out succeeded, the cheapest such roll-out
