@@ -24,7 +24,7 @@ import torch
 from torchdoor import quaternion as quat
 from torchdoor.kinematics import ArmKinematics
 from torchdoor.learner import Config, Learner, LearnerConfig
-from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
+from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError, balanced_shares
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec, load_task
 from torchdoor.sim.world import World, inner_loop_law, step_worlds
@@ -296,6 +296,32 @@ def test_results_identical_for_0_1_2_workers(
     # not vacuous: another seed gives another trajectory
     other = Learner(_config(), 0.3, E, seed=1).plan()
     assert not torch.equal(sim2.run(other).tool_pos, reference[0].tool_pos)
+
+
+def test_roll_outs_dealt_to_other_workers_give_the_same_results(
+    plans: list, reference: list[RolloutResult], sim2: BatchedSimulator
+) -> None:
+    """A dealing by predicted length ([0, 2] | [1, 3]) returns the same results, in order."""
+    for plan, ref in zip(plans, reference, strict=True):
+        sim2._last_length[plan.greedy] = np.array([9, 9, 0, 0])  # as if 0 and 1 ran longest
+        shares = sim2.shares(plan.greedy)
+        assert [s.tolist() for s in shares] == [[0, 2], [1, 3]]
+        _assert_same(sim2.run(plan), ref)
+        assert torch.equal(torch.from_numpy(sim2._last_length[plan.greedy]), ref.length)
+
+
+def test_balanced_shares_balance_the_sums_within_the_sizes() -> None:
+    cost = np.array([60, 15, 15, 60, 15, 60, 15, 15])
+    a, b = balanced_shares(cost, [4, 4])
+    assert sorted([*a.tolist(), *b.tolist()]) == list(range(8))  # every item once
+    assert len(a) == len(b) == 4
+    # two of the three long items must share a bin; the best split is 150 | 105
+    assert sorted([cost[a].sum(), cost[b].sum()]) == [105, 150]
+    # unequal sizes and equal costs: filled in turn, the larger bin takes the rest
+    a, b = balanced_shares(np.ones(5), [3, 2])
+    assert a.tolist() == [0, 2, 4] and b.tolist() == [1, 3]
+    with pytest.raises(ValueError, match="5 costs"):
+        balanced_shares(np.ones(5), [2, 2])
 
 
 def test_same_seed_same_plan(task: TaskSpec, cfg: Config) -> None:

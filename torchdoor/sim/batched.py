@@ -1,11 +1,14 @@
 """The batched simulator: N worker processes x K worlds, one message per roll-out.
 
-:class:`BatchedSimulator` splits the E worlds of a learning cycle into contiguous shares, one per
-worker. A worker owns its share's PyBullet clients (created inside the worker, ``spawn`` start
-method) and runs whole roll-outs there with :func:`torchdoor.sim.rollout.run_rollouts`; only the
-plan and the recorded signals cross the process boundary (as numpy arrays). All randomness lives
-in the learner's plan, so a world's roll-out does not depend on how worlds are split between
-workers. With ``n_workers=0`` the worlds live in the calling process (no multiprocessing).
+:class:`BatchedSimulator` splits the E roll-outs of a learning cycle into shares, one per worker.
+A worker owns its share's PyBullet clients (created inside the worker, ``spawn`` start method) and
+runs whole roll-outs there with :func:`torchdoor.sim.rollout.run_rollouts`; only the plan and the
+recorded signals cross the process boundary (as numpy arrays). All randomness lives in the
+learner's plan and a world is reset before each roll-out, so a roll-out does not depend on which
+world runs it: each call deals the E roll-outs to the workers so that their predicted lengths (the
+same experiments' lengths in the last call of the same kind, greedy or exploring) balance
+(:func:`balanced_shares`), and the results come back in experiment order. With ``n_workers=0``
+the worlds live in the calling process (no multiprocessing).
 
 A worker exception reaches the caller as :class:`WorkerError` with the worker's traceback; a
 worker that dies or stops answering within ``timeout`` seconds is restarted and its share of the
@@ -198,6 +201,32 @@ class _Worker:
         self.wait_ready()
 
 
+def balanced_shares(cost: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
+    """Deal items with predicted costs to bins of fixed sizes so that the bins' sums balance.
+
+    Longest-first greedy (LPT) with capacities: items in order of decreasing cost (ties by
+    index) each go to the bin with the smallest sum that still has room (ties by bin index).
+
+    Args:
+        cost: (E,) predicted cost of each item (here: a roll-out's length in samples).
+        sizes: items per bin, summing to E (here: worlds per worker).
+
+    Returns:
+        One ascending index array per bin.
+    """
+    cost = np.asarray(cost, dtype=float)
+    if cost.ndim != 1 or len(cost) != sum(sizes):
+        raise ValueError(f"{len(cost)} costs for bins of sizes {sizes}")
+    load = np.zeros(len(sizes))
+    bins: list[list[int]] = [[] for _ in sizes]
+    for i in np.argsort(-cost, kind="stable"):
+        room = [b for b in range(len(sizes)) if len(bins[b]) < sizes[b]]
+        b = min(room, key=lambda j: (load[j], j))
+        bins[b].append(int(i))
+        load[b] += cost[i]
+    return [np.sort(np.array(b, dtype=np.int64)) for b in bins]
+
+
 class BatchedSimulator:
     """Run one roll-out in each of ``n_worlds`` worlds per call, across ``n_workers`` processes.
 
@@ -227,21 +256,36 @@ class BatchedSimulator:
         self.restarts = 0
         self._local: _LocalShare | None = None
         self._workers: list[_Worker] = []
+        # lengths (E,) of the last call's roll-outs, greedy (True) and exploring (False)
+        self._last_length: dict[bool, np.ndarray] = {}
         if self.n_workers == 0:
             self._local = _LocalShare(setup, n_worlds)
-            self.shares = [slice(0, n_worlds)]
+            self.sizes = [n_worlds]
         else:
             bounds = np.linspace(0, n_worlds, self.n_workers + 1).round().astype(int)
-            self.shares = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
+            self.sizes = [int(b - a) for a, b in itertools.pairwise(bounds)]
             ctx = mp.get_context("spawn")
             try:
-                for i, sh in enumerate(self.shares):
-                    self._workers.append(_Worker(ctx, setup, sh.stop - sh.start, i, timeout))
+                for i, size in enumerate(self.sizes):
+                    self._workers.append(_Worker(ctx, setup, size, i, timeout))
                 for w in self._workers:
                     w.wait_ready()
             except BaseException:
                 self.close()
                 raise
+
+    def shares(self, greedy: bool) -> list[np.ndarray]:
+        """The experiments (ascending indices) each worker runs in the next call of this kind.
+
+        Contiguous blocks until a call of the same kind (greedy or exploring) has run; after
+        that, :func:`balanced_shares` of that call's roll-out lengths, so that no worker idles
+        while another still steps long roll-outs.
+        """
+        last = self._last_length.get(greedy)
+        if last is None:
+            bounds = np.cumsum([0, *self.sizes])
+            return [np.arange(a, b) for a, b in itertools.pairwise(bounds)]
+        return balanced_shares(last, self.sizes)
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
         """One roll-out per world; returns the results of all E worlds in order."""
@@ -252,16 +296,18 @@ class BatchedSimulator:
         if not self._workers:
             raise RuntimeError("BatchedSimulator is closed")
         n = len(self._workers)
+        shares = self.shares(plan.greedy)
+        plans = [plan.select(torch.from_numpy(idx)) for idx in shares]
         parts: list[RolloutResult | None] = [None] * n
         errors: list[str] = []
         unsent: set[int] = set()
-        for i, (w, sh) in enumerate(zip(self._workers, self.shares, strict=True)):
+        for i, w in enumerate(self._workers):
             try:
-                w.send_plan(plan.select(sh))
+                w.send_plan(plans[i])
             except OSError:  # BrokenPipeError/ConnectionResetError: died since the last call
                 unsent.add(i)
         restarts = 0
-        for i, (w, sh) in enumerate(zip(self._workers, self.shares, strict=True)):
+        for i, w in enumerate(self._workers):
             while parts[i] is None:
                 try:
                     if i in unsent:
@@ -281,7 +327,7 @@ class BatchedSimulator:
                     w.restart()
                     unsent.discard(i)
                     try:
-                        w.send_plan(plan.select(sh))
+                        w.send_plan(plans[i])
                     except OSError:
                         unsent.add(i)
                     continue
@@ -291,7 +337,13 @@ class BatchedSimulator:
                 parts[i] = _result_from_numpy(payload)
         if errors:
             raise WorkerError("\n".join(errors))
-        return RolloutResult.concat([p for p in parts if p is not None])
+        dealt = RolloutResult.concat([p for p in parts if p is not None])
+        order = torch.from_numpy(np.argsort(np.concatenate(shares)))  # back to experiment order
+        result = RolloutResult(
+            **{f: getattr(dealt, f)[order] for f in RolloutResult.__dataclass_fields__}
+        )
+        self._last_length[plan.greedy] = result.length.numpy().copy()
+        return result
 
     def worker_pids(self) -> list[int]:
         return [w.proc.pid for w in self._workers if w.proc.pid is not None]
