@@ -206,18 +206,23 @@ def test_gravity_compensation_holds_grasped_arm(world: World) -> None:
     assert _hold(world, world.q_grasp, damping, attach=True) < 5e-6
 
 
-def test_speed_guard_keeps_a_driven_joint_below_its_limit(world: World) -> None:
-    """Wrist joint 6 of the free arm driven by a constant 2 N m: without the guard it passes its
-    velocity limit within 0.1 s; with the shipped guard (0.7 of the limit, 1.5 N m s/rad) it
-    settles where the guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed
-    form, 0.93 of the limit; one 2 ms step of overshoot to 0.96), without oscillating."""
-    joint = 5
+@pytest.mark.parametrize(("joint", "drive"), [(5, 2.0), (6, 0.5)])
+def test_speed_guard_keeps_a_driven_joint_below_its_limit(
+    world: World, joint: int, drive: float
+) -> None:
+    """A wrist joint of the free arm driven by a constant torque (joint 6: 2 N m; the last
+    joint, with the wrist armature: 0.5 N m): without the guard it passes its velocity limit
+    within 0.1 s; with the shipped guard (0.7 of the limit; 1.5 and 2.0 N m s/rad) it settles
+    where the guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed form: 0.93
+    and 0.76 of the limit; one 2 ms step of overshoot on joint 6), without oscillating."""
     cfg = RolloutConfig()
     damping = np.asarray(cfg.joint_damping, dtype=float)
     d_g = np.asarray(cfg.speed_guard_damping, dtype=float)
     limits = world.robot.velocity_limits
+    # turn toward the farther joint limit: 0.5 s at the guarded speed stays inside the range
+    sign = 1.0 if world.q_grasp[joint] <= 0 else -1.0
     tau_c = np.zeros((1, 7))
-    tau_c[0, joint] = 2.0
+    tau_c[0, joint] = sign * drive
     bias, gain = inner_loop_law(tau_c, damping)
     runs = {}
     for name, guard in (("off", None), ("on", (0.7 * limits, d_g))):
@@ -232,7 +237,7 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(world: World) -> None:
         runs[name] = np.array(speeds)
     world.reset()
     limit = limits[joint]
-    steady = (2.0 + d_g[joint] * 0.7 * limit) / (damping[joint] + d_g[joint])
+    steady = (drive + d_g[joint] * 0.7 * limit) / (damping[joint] + d_g[joint])
     assert runs["off"][:50].max() > limit
     assert runs["on"].max() < limit
     np.testing.assert_allclose(runs["on"][-100:], steady, rtol=0.01)

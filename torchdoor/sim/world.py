@@ -31,14 +31,23 @@ class GraspError(RuntimeError):
     """No arm configuration reaches the task's handle within the tolerances."""
 
 
-def _tool_orientation(task: TaskSpec) -> list[float]:
-    """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
+def _yaw_matrix(task: TaskSpec) -> np.ndarray:
     yaw = math.radians(task.yaw_deg)
-    rot = np.array(
+    return np.array(
         [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
     )
-    z = rot @ np.asarray(task.grasp.approach, dtype=float)
-    z /= np.linalg.norm(z)
+
+
+def approach_axis(task: TaskSpec) -> np.ndarray:
+    """The grasp's approach axis (3,), unit, base frame: the normal into the mechanism's face."""
+    z = _yaw_matrix(task) @ np.asarray(task.grasp.approach, dtype=float)
+    return z / np.linalg.norm(z)
+
+
+def _tool_orientation(task: TaskSpec) -> list[float]:
+    """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
+    rot = _yaw_matrix(task)
+    z = approach_axis(task)
     x = rot @ np.asarray(task.grasp.tool_x, dtype=float)
     x -= z * (x @ z)
     x /= np.linalg.norm(x)
@@ -113,7 +122,7 @@ class World:
             physicsClientId=self.client,
         )
         self.robot = Robot(self.client)
-        if self.task.learn_torques and self.physics.wrist_armature > 0:
+        if self.physics.wrist_armature > 0:
             self.robot.add_armature(self.robot.joints[-1], self.physics.wrist_armature)
         self.mechanism = Mechanism(self.client, self.task, self._urdf_path)
         self.constraint = None
@@ -399,6 +408,7 @@ __all__ = [
     "GraspError",
     "PhysicsSettings",
     "World",
+    "approach_axis",
     "inner_loop_law",
     "mechanism_base_pose",
     "step_worlds",
