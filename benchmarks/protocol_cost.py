@@ -9,6 +9,7 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
 
     python benchmarks/protocol_cost.py                       # five tasks, seed 0
     python benchmarks/protocol_cost.py --tasks door --seed 3
+    python benchmarks/protocol_cost.py --keep /tmp/records  # keep the learning records too
 """
 
 from __future__ import annotations
@@ -76,10 +77,16 @@ def main() -> None:
     ap.add_argument("-e", "--experiments", type=int, default=20)
     ap.add_argument("-r", "--rollouts", type=int, default=20)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument(
+        "--keep", type=Path, help="write the records to this new folder (default: a temporary one)"
+    )
     args = ap.parse_args()
+    if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
+        sys.exit(f"--keep {args.keep}: not empty (protocol.py would skip its finished records)")
 
     protocol = Path(__file__).with_name("protocol.py")
-    with tempfile.TemporaryDirectory() as out:
+    keep = contextlib.nullcontext(str(args.keep)) if args.keep is not None else None
+    with keep or tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, str(protocol), "--tasks", *args.tasks, "--seeds", str(args.seed)]
         cmd += ["--workers", str(args.workers), "--out", out]
         cmd += ["-e", str(args.experiments), "-r", str(args.rollouts)]

@@ -160,3 +160,42 @@ def test_a_stopped_motion_holds_the_proportional_push_not_the_integral() -> None
     assert not bool(used[0])
     torch.testing.assert_close(agent.held[0, :3], torch.tensor([5.0, 0.0, 0.0]))
     torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))  # -6 + 5 held
+
+
+def test_hold_across_face_leaves_no_push_into_the_face() -> None:
+    """policy.hold_across_face: a lever lifted to its stop moves up and 0.4 rad into the face;
+    what the stopped motion leaves behind keeps the lift and drops the press into the face."""
+    from torchdoor.agent import Agent, PolicyConfig, across
+
+    up_and_in = torch.tensor([[math.sin(0.4), 0.0, math.cos(0.4)]])  # the lever's last direction
+    face = torch.tensor([[1.0, 0.0, 0.0]])  # approach axis: into the face is +x
+    held = {}
+    for on in (False, True):
+        agent, obs = _agent_and_obs(False, hold="accumulate")
+        agent = Agent(
+            agent.plan,
+            PolicyConfig(yield_to_motion=False, hold="accumulate", hold_across_face=on),
+            6.0,
+            0.1,
+            max_force=40.0,
+            max_torque=5.0,
+            face_normal=face,
+        )
+        obs["wrench"] = torch.cat([10.0 * up_and_in, torch.zeros(1, 3)], dim=-1)
+        obs["direction"] = up_and_in
+        obs["speed"] = torch.tensor([0.1])
+        for k in range(3):  # 15 mm of driven travel
+            agent.act(0.05 * k, obs, 0.05)
+        obs["moving"] = torch.tensor([False])
+        obs["speed"] = torch.tensor([0.0])
+        agent.act(0.15, obs, 0.05)
+        held[on] = agent.held[0, :3].clone()
+    torch.testing.assert_close(held[False], 10.0 * up_and_in[0])  # 3.9 N pressed into the face
+    torch.testing.assert_close(held[True], torch.tensor([0.0, 0.0, 10.0 * math.cos(0.4)]))
+    # the projection itself: torques untouched, the force loses its normal component only
+    w = torch.tensor([[3.0, -2.0, 1.0, 0.1, 0.2, 0.3]])
+    n = torch.tensor([[0.6, 0.8, 0.0]])
+    out = across(w, n)
+    assert float((out[0, :3] * n[0]).sum()) == pytest.approx(0.0, abs=1e-6)
+    torch.testing.assert_close(out[0, 3:], w[0, 3:])
+    torch.testing.assert_close(out[0, :3] + (w[0, :3] * n[0]).sum() * n[0], w[0, :3])

@@ -54,6 +54,12 @@ class PolicyConfig:
         hold: what the controller's push leaves behind when a motion stops: ``none``,
             ``last`` (its last push) or ``accumulate`` (the sum over the motions so far).
         hold_min_travel: driven travel (m) a motion needs before it leaves its push behind.
+        hold_across_face: a stopped motion leaves behind only the part of its push across the
+            mechanism's face (the force without its component along the grasp's approach
+            axis). A handle's unlatching travel ends at its stop, where its direction has
+            turned with its arc (a lever lifted 0.4 rad moves 0.4 rad into the face): holding
+            that push whole presses the mechanism into its frame, against a pull that opens it.
+            Which way along the face normal the mechanism opens is left to exploration.
         explore_with_controller: the controller drives detected motions during exploration
             (the paper); ``False`` explores with noise alone.
         yield_to_motion: while the controller drives a detected motion, the policy's wrench
@@ -76,6 +82,7 @@ class PolicyConfig:
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
+    hold_across_face: bool = True
     explore_with_controller: bool = True
     yield_to_motion: bool = True
 
@@ -145,6 +152,13 @@ class RolloutPlan:
         )
 
 
+def across(wrench: Tensor, normal: Tensor) -> Tensor:
+    """``wrench`` (K, 6) with its force's component along the unit ``normal`` (K, 3) removed."""
+    f = wrench[:, :3]
+    f = f - (f * normal).sum(-1, keepdim=True) * normal
+    return torch.cat([f, wrench[:, 3:]], dim=-1)
+
+
 class Agent:
     """Algorithm 1, lines 3–11, for the K worlds of one :class:`RolloutPlan`.
 
@@ -154,6 +168,8 @@ class Agent:
         episode_length: T of the canonical system (s).
         learn_dt: period of the learning signals (s); indexes ``plan.time_noise``.
         max_force, max_torque: norm caps of the commanded wrench (N, N m).
+        face_normal: (K, 3) unit approach axis of each world's grasp, base frame (for
+            ``policy.hold_across_face``); ``None`` holds pushes whole.
     """
 
     def __init__(
@@ -164,6 +180,7 @@ class Agent:
         learn_dt: float,
         max_force: float,
         max_torque: float,
+        face_normal: Tensor | None = None,
     ) -> None:
         self.plan = plan
         self.cfg = policy
@@ -184,6 +201,7 @@ class Agent:
         self.any_valid = bool(plan.valid.any())
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
         self.w = w
+        self.face_normal = face_normal if policy.hold_across_face else None
 
     def time_phase(self, t: float) -> float:
         """Canonical phase (18) at time t: exp(-alpha_s t / T)."""
@@ -274,11 +292,14 @@ class Agent:
             went = self.prev_travel >= self.cfg.hold_min_travel
             self.prev_travel = self.travel
             stopped = (self.prev_moving & ~use_ctrl & went).unsqueeze(-1)
+            left = self.last_ctrl
+            if self.face_normal is not None:
+                left = across(left, self.face_normal)
             if self.cfg.hold == "last":
-                self.held = torch.where(stopped, self.last_ctrl, self.held)
+                self.held = torch.where(stopped, left, self.held)
             elif self.cfg.hold == "accumulate":
                 self.held = torch.where(
-                    stopped, clip_norm(self.held + self.last_ctrl, self.max_force), self.held
+                    stopped, clip_norm(self.held + left, self.max_force), self.held
                 )
             # what a stopped motion leaves behind is the proportional push (6), not the
             # integral term's catch-up (which grows while the motion slows against a stop)

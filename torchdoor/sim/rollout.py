@@ -28,7 +28,7 @@ from torchdoor.interface import (  # the simulator side of the interface, re-exp
     RolloutResult,
 )
 from torchdoor.kinematics import ArmKinematics, nullspace_projector
-from torchdoor.sim.world import World, inner_loop_law, step_worlds
+from torchdoor.sim.world import World, approach_axis, inner_loop_law, step_worlds
 
 SAFE_SPEED_FRACTION = 0.9  # of each joint's speed limit
 
@@ -86,6 +86,7 @@ def run_rollouts(
         controller = dataclasses.replace(controller, torques=True)
         max_torque = min(max_torque, safe_torque(damping, robot.velocity_limits))
     outer = OuterLoop(K, controller, rollout.outer_dt)
+    face = torch.tensor(approach_axis(task), dtype=torch.float32).expand(K, 3)
     agent = Agent(
         plan,
         policy,
@@ -93,6 +94,7 @@ def run_rollouts(
         rollout.learn_dt,
         controller.max_force,
         max_torque,
+        face_normal=face,
     )
     q_pref = np.stack([w.q_grasp for w in worlds])
     k_null, d_null = controller.null_stiffness, controller.null_damping
