@@ -23,7 +23,8 @@ def _result(plan: RolloutPlan, success: torch.Tensor, T: int) -> RolloutResult:
 
 class ScriptedSim:
     """Greedy succeeds for any weights (``only=None``; for none with ``greedy_default=False``)
-    or only for exactly ``only`` (E, D, M); exploration never succeeds (see :meth:`explore`)."""
+    or only for a row of ``only`` (E, D, M) exactly (a plan may hold fewer rows than E: a
+    replay of some experiments); exploration never succeeds (see :meth:`explore`)."""
 
     def __init__(self, T: int, greedy_default: bool = True) -> None:
         self.T = T
@@ -39,7 +40,7 @@ class ScriptedSim:
             self.greedy_plans.append(plan)
             ok = torch.full((plan.n_worlds,), self.greedy_default)
             if self.only is not None:
-                ok = (plan.weights == self.only).flatten(1).all(1)
+                ok = (plan.weights[:, None] == self.only[None]).flatten(2).all(2).any(1)
             return _result(plan, ok, self.T)
         return _result(plan, self.explore(plan), self.T)
 
@@ -190,9 +191,9 @@ def test_a_successful_exploration_is_replayed_when_the_update_fails(elite: bool)
     learner.cycle(sim)  # exp 0's exploration succeeded; greedy succeeds for nothing yet
     stored = _stored_success_weights(learner)
     assert len(sim.greedy_plans) == (2 if elite else 1)
-    if elite:  # the second greedy roll-out replayed the stored success for experiment 0 only
+    if elite:  # the second greedy roll-out replayed the stored success, for experiment 0 only
+        assert sim.greedy_plans[1].n_worlds == 1
         assert torch.equal(sim.greedy_plans[1].weights[0], stored)
-        assert torch.equal(sim.greedy_plans[1].weights[1:], sim.greedy_plans[0].weights[1:])
     assert not learner.has_incumbent.any()
     only = torch.full_like(learner.weights, float("nan"))
     only[0] = stored  # from now on, exactly the stored roll-out's wrench opens it

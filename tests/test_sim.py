@@ -315,6 +315,26 @@ def test_roll_outs_dealt_to_other_workers_give_the_same_results(
         assert torch.equal(torch.from_numpy(sim2._last_length[plan.greedy]), ref.length)
 
 
+def test_a_plan_for_some_worlds_runs_only_those(
+    plans: list, reference: list[RolloutResult], sim2: BatchedSimulator
+) -> None:
+    """A replay of some experiments (fewer rows than worlds) gives those rows of the full run,
+    in the plan's order, and leaves the length predictions of full calls alone."""
+    plan, ref = plans[1], reference[1]
+    before = {k: v.copy() for k, v in sim2._last_length.items()}
+    for rows in ([2], [3, 0, 1]):
+        idx = torch.tensor(rows)
+        got = sim2.run(plan.select(idx))
+        want = RolloutResult(
+            **{f.name: getattr(ref, f.name)[idx] for f in dataclasses.fields(RolloutResult)}
+        )
+        _assert_same(got, want)
+    assert sim2._last_length.keys() == before.keys()
+    assert all(np.array_equal(sim2._last_length[k], before[k]) for k in before)
+    with pytest.raises(ValueError, match="5 worlds"):
+        sim2.run(Learner(_config(), 0.3, 5, seed=0).plan())
+
+
 def test_balanced_shares_balance_the_sums_within_the_sizes() -> None:
     cost = np.array([60, 15, 15, 60, 15, 60, 15, 15])
     a, b = balanced_shares(cost, [4, 4])

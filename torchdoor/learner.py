@@ -150,6 +150,9 @@ class Config:
 
 
 class Simulator(Protocol):
+    """Runs one roll-out per row of a plan (E rows, or fewer for a replay of some experiments)
+    and returns the results in the plan's order."""
+
     def run(self, plan: RolloutPlan) -> RolloutResult: ...
 
 
@@ -367,7 +370,10 @@ class Learner:
         elite = dataclasses.replace(
             candidate, weights=torch.where(need.view(-1, 1, 1), best, candidate.weights)
         )
-        ge = sim.run(elite)
+        # only the experiments that need it are replayed: a roll-out is a pure function of its
+        # plan, so every other row would repeat ``g`` exactly
+        rows = torch.nonzero(need).flatten()
+        ge = _scatter_result(g, rows, sim.run(elite.select(rows)))
         won = need & ge.success & (ge.fault == FAULT_NONE)
         self.weights = torch.where(won.view(-1, 1, 1), elite.weights, self.weights)
         return _select_plan(won, elite, candidate), _select_result(won, ge, g)
@@ -548,6 +554,16 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
         greedy=True,
         rollout_index=b.rollout_index,
     )
+
+
+def _scatter_result(base: RolloutResult, rows: Tensor, part: RolloutResult) -> RolloutResult:
+    """``base`` (E worlds) with its ``rows`` (n,) replaced by ``part`` (n worlds)."""
+    out = {}
+    for f in RolloutResult.__dataclass_fields__:
+        x = getattr(base, f).clone()
+        x[rows] = getattr(part, f)
+        out[f] = x
+    return RolloutResult(**out)
 
 
 def _select_result(mask: Tensor, a: RolloutResult, b: RolloutResult) -> RolloutResult:

@@ -91,8 +91,12 @@ class _LocalShare:
         self.kin = ArmKinematics()
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
+        """One roll-out per row of ``plan`` (at most K), on the first worlds."""
+        if plan.n_worlds > len(self.worlds):
+            raise ValueError(f"plan has {plan.n_worlds} worlds, this share {len(self.worlds)}")
         s = self.setup
-        return run_rollouts(self.worlds, self.kin, plan, s.rollout, s.controller, s.policy)
+        worlds = self.worlds[: plan.n_worlds]
+        return run_rollouts(worlds, self.kin, plan, s.rollout, s.controller, s.policy)
 
     def close(self) -> None:
         for w in self.worlds:
@@ -202,20 +206,20 @@ class _Worker:
 
 
 def balanced_shares(cost: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
-    """Deal items with predicted costs to bins of fixed sizes so that the bins' sums balance.
+    """Deal items with predicted costs to bins of given capacities so that the bins' sums balance.
 
     Longest-first greedy (LPT) with capacities: items in order of decreasing cost (ties by
     index) each go to the bin with the smallest sum that still has room (ties by bin index).
 
     Args:
-        cost: (E,) predicted cost of each item (here: a roll-out's length in samples).
-        sizes: items per bin, summing to E (here: worlds per worker).
+        cost: (N,) predicted cost of each item (here: a roll-out's length in samples).
+        sizes: capacity of each bin, summing to at least N (here: worlds per worker).
 
     Returns:
-        One ascending index array per bin.
+        One ascending index array per bin (possibly empty).
     """
     cost = np.asarray(cost, dtype=float)
-    if cost.ndim != 1 or len(cost) != sum(sizes):
+    if cost.ndim != 1 or len(cost) > sum(sizes):
         raise ValueError(f"{len(cost)} costs for bins of sizes {sizes}")
     load = np.zeros(len(sizes))
     bins: list[list[int]] = [[] for _ in sizes]
@@ -288,26 +292,34 @@ class BatchedSimulator:
         return balanced_shares(last, self.sizes)
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
-        """One roll-out per world; returns the results of all E worlds in order."""
-        if plan.n_worlds != self.n_worlds:
-            raise ValueError(f"plan is for {plan.n_worlds} worlds, simulator has {self.n_worlds}")
+        """One roll-out per row of ``plan``; returns the results in the plan's order.
+
+        A plan for all E worlds is dealt by :meth:`shares`; a plan for fewer rows (a replay of
+        some experiments only) is dealt evenly and leaves the length predictions alone.
+        """
+        n_rows = plan.n_worlds
+        if not 1 <= n_rows <= self.n_worlds:
+            raise ValueError(f"plan is for {n_rows} worlds, simulator has {self.n_worlds}")
         if self._local is not None:
             return self._local.run(plan)
         if not self._workers:
             raise RuntimeError("BatchedSimulator is closed")
         n = len(self._workers)
-        shares = self.shares(plan.greedy)
+        full = n_rows == self.n_worlds
+        shares = self.shares(plan.greedy) if full else balanced_shares(np.ones(n_rows), self.sizes)
         plans = [plan.select(torch.from_numpy(idx)) for idx in shares]
+        busy = [i for i in range(n) if len(shares[i]) > 0]
         parts: list[RolloutResult | None] = [None] * n
         errors: list[str] = []
         unsent: set[int] = set()
-        for i, w in enumerate(self._workers):
+        for i in busy:
             try:
-                w.send_plan(plans[i])
+                self._workers[i].send_plan(plans[i])
             except OSError:  # BrokenPipeError/ConnectionResetError: died since the last call
                 unsent.add(i)
         restarts = 0
-        for i, w in enumerate(self._workers):
+        for i in busy:
+            w = self._workers[i]
             while parts[i] is None:
                 try:
                     if i in unsent:
@@ -338,11 +350,12 @@ class BatchedSimulator:
         if errors:
             raise WorkerError("\n".join(errors))
         dealt = RolloutResult.concat([p for p in parts if p is not None])
-        order = torch.from_numpy(np.argsort(np.concatenate(shares)))  # back to experiment order
+        order = torch.from_numpy(np.argsort(np.concatenate(shares)))  # back to the plan's order
         result = RolloutResult(
             **{f: getattr(dealt, f)[order] for f in RolloutResult.__dataclass_fields__}
         )
-        self._last_length[plan.greedy] = result.length.numpy().copy()
+        if full:
+            self._last_length[plan.greedy] = result.length.numpy().copy()
         return result
 
     def worker_pids(self) -> list[int]:
