@@ -132,10 +132,14 @@ def test_doing_nothing_truncates_with_the_failure_cost(door: DoorEnv) -> None:
 
 
 def test_fault_terminates() -> None:
-    env = DoorEnv("door", episode_length=1.0)
+    from torchdoor.learner import load_config
+
+    # with every joint's speed limit scaled to 5 %, a hard push down the lever passes one of
+    # them within the first step (the shipped wrist, armature and guard, keeps the real limits)
+    cfg = load_config(overrides=["rollout.velocity_factor=0.05"])
+    env = DoorEnv("door", episode_length=1.0, config=cfg)
     try:
         env.reset(seed=0)
-        # a hard push down the light lever spins the wrist over its speed limit
         _, r, term, trunc, info = env.step(np.array([0.0, 0.0, -40.0], dtype=np.float32))
         assert term and not trunc and info["fault"] != 0 and not info["is_success"]
         assert -r >= env.c_fail + 10.0
