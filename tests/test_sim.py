@@ -368,9 +368,9 @@ def test_worker_exception_reaches_caller(
     assert "run_rollouts" in msg and "RuntimeError" in msg
     # the worker survives and the next good plan gives the right answer
     _assert_same(sim1.run(plans[0]), reference[0])
-    # a plan for the wrong number of worlds is refused in the caller
-    with pytest.raises(ValueError, match="plan is for 2 worlds"):
-        sim1.run(plans[0].select(slice(0, 2)))
+    # a plan for more worlds than the simulator has is refused in the caller
+    with pytest.raises(ValueError, match=f"plan is for {E + 1} worlds"):
+        sim1.run(Learner(_config(), 0.3, E + 1, seed=0).plan())
 
 
 def test_good_run_after_worker_error_with_two_workers(
