@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import torch
 from torch import Tensor
@@ -137,19 +137,14 @@ class RolloutPlan:
     def n_worlds(self) -> int:
         return int(self.weights.shape[0])
 
+    TENSOR_FIELDS: ClassVar[tuple[str, ...]] = (
+        "weights", "time_noise", "weight_noise", "nu_table", "s_table", "terminal_cost", "valid"
+    )  # fmt: skip
+
     def select(self, idx: slice | list[int] | Tensor) -> RolloutPlan:
         """The plan for a subset of the worlds (e.g. one worker's share)."""
-        return RolloutPlan(
-            weights=self.weights[idx],
-            time_noise=self.time_noise[idx],
-            weight_noise=self.weight_noise[idx],
-            nu_table=self.nu_table[idx],
-            s_table=self.s_table[idx],
-            terminal_cost=self.terminal_cost[idx],
-            valid=self.valid[idx],
-            greedy=self.greedy,
-            rollout_index=self.rollout_index,
-        )
+        tensors = {f: getattr(self, f)[idx] for f in self.TENSOR_FIELDS}
+        return RolloutPlan(**tensors, greedy=self.greedy, rollout_index=self.rollout_index)
 
 
 def across(wrench: Tensor, normal: Tensor) -> Tensor:

@@ -417,9 +417,7 @@ class Learner:
         self.history.append(rec)
         return rec
 
-    def cycle(
-        self, sim: Simulator, callback: Callable[[CycleRecord], Any] | None = None
-    ) -> CycleRecord:
+    def cycle(self, sim: Simulator) -> CycleRecord:
         """One full learning cycle: exploration roll-out, update, greedy roll-out on schedule."""
         plan = self.plan(greedy=False)
         explore = sim.run(plan)
@@ -440,8 +438,6 @@ class Learner:
                 "time_to_open": g.time_to_open,
                 "fault": g.fault,
             }
-        if callback is not None:
-            callback(rec)
         return rec
 
     def learn(
@@ -543,17 +539,8 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
     def pick(x: Tensor, y: Tensor) -> Tensor:
         return torch.where(mask.view(-1, *([1] * (x.ndim - 1))), x, y)
 
-    return RolloutPlan(
-        weights=pick(a.weights, b.weights),
-        time_noise=pick(a.time_noise, b.time_noise),
-        weight_noise=pick(a.weight_noise, b.weight_noise),
-        nu_table=pick(a.nu_table, b.nu_table),
-        s_table=pick(a.s_table, b.s_table),
-        terminal_cost=pick(a.terminal_cost, b.terminal_cost),
-        valid=pick(a.valid, b.valid),
-        greedy=True,
-        rollout_index=b.rollout_index,
-    )
+    tensors = {f: pick(getattr(a, f), getattr(b, f)) for f in RolloutPlan.TENSOR_FIELDS}
+    return RolloutPlan(**tensors, greedy=True, rollout_index=b.rollout_index)
 
 
 def _scatter_result(base: RolloutResult, rows: Tensor, part: RolloutResult) -> RolloutResult:

@@ -289,10 +289,6 @@ class ImportanceSampler:
     def device(self) -> torch.device:
         return self.weights.device
 
-    def n_valid(self) -> Tensor:
-        """Number of kept roll-outs per experiment, shape (E,) long."""
-        return self.valid.sum(-1)
-
     def add(
         self,
         weights: Tensor,

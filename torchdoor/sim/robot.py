@@ -38,7 +38,6 @@ class Robot:
         self.lower = np.array([i[8] for i in info])
         self.upper = np.array([i[9] for i in info])
         self.torque_limits = np.array([i[10] for i in info])
-        self.torque_limit_list = self.torque_limits.tolist()
         self.velocity_limits = np.array([i[11] for i in info])
         self.tool_link = pb.getNumJoints(self.body, physicsClientId=client) - 1
         pb.setJointMotorControlArray(
