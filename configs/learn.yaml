@@ -54,7 +54,7 @@ policy:
   blend: add            # "switch" = Algorithm 1 as printed
   hold: accumulate      # "none" = Algorithm 1 as printed
   hold_min_travel: 0.01 # m of driven travel before a motion leaves its push behind
-  hold_across_face: true # a stopped motion leaves only its push across the face, not into or out of it
+  hold_across_face: false # true: a stopped motion leaves only its push across the face (README: faster, see Results)
   yield_to_motion: true # exploration never pushes against a motion the controller drives (false = the paper)
 rollout:
   episode_length: 6.0   # s

@@ -27,7 +27,7 @@ from torchdoor.learner import Config, Learner, LearnerConfig
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError, balanced_shares
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import World, inner_loop_law, step_worlds
+from torchdoor.sim.world import PhysicsSettings, World, inner_loop_law, step_worlds
 
 E = 4  # worlds (experiments) in the batched tests
 DATASHEET_TORQUE = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])  # N m
@@ -208,16 +208,20 @@ def test_gravity_compensation_holds_grasped_arm(world: World) -> None:
 
 @pytest.mark.parametrize(("joint", "drive"), [(5, 2.0), (6, 0.5)])
 def test_speed_guard_keeps_a_driven_joint_below_its_limit(
-    world: World, joint: int, drive: float
+    world: World, task: TaskSpec, joint: int, drive: float
 ) -> None:
-    """A wrist joint of the free arm driven by a constant torque (joint 6: 2 N m; the last
-    joint, with the wrist armature: 0.5 N m): without the guard it passes its velocity limit
-    within 0.1 s; with the shipped guard (0.7 of the limit; 1.5 and 2.0 N m s/rad) it settles
-    where the guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed form: 0.93
-    and 0.76 of the limit; one 2 ms step of overshoot on joint 6), without oscillating."""
+    """A wrist joint of the free arm driven by a constant torque (joint 6: 2 N m, the shipped
+    guard; the last joint: 0.5 N m, in the fault-free wrist: armature on and 2.0 N m s/rad):
+    without the guard it passes its velocity limit within 0.1 s; with it, it settles where the
+    guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed form: 0.93 and 0.76 of
+    the limit; one 2 ms step of overshoot on joint 6), without oscillating."""
     cfg = RolloutConfig()
     damping = np.asarray(cfg.joint_damping, dtype=float)
     d_g = np.asarray(cfg.speed_guard_damping, dtype=float)
+    if joint == 6:
+        assert d_g[6] == 0.0  # unguarded by default: the bare flange cannot take it
+        d_g[6] = 2.0
+        world = World(task, PhysicsSettings(wrist_armature_everywhere=True))
     limits = world.robot.velocity_limits
     # turn toward the farther joint limit: 0.5 s at the guarded speed stays inside the range
     sign = 1.0 if world.q_grasp[joint] <= 0 else -1.0
@@ -225,17 +229,22 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(
     tau_c[0, joint] = sign * drive
     bias, gain = inner_loop_law(tau_c, damping)
     runs = {}
-    for name, guard in (("off", None), ("on", (0.7 * limits, d_g))):
-        if world.constraint is not None:
-            pb.removeConstraint(world.constraint, physicsClientId=world.client)
-            world.constraint = None
-        world.robot.reset(world.q_grasp)
-        speeds = []
-        for _ in range(250):  # 0.5 s
-            step_worlds([world], 1, bias, gain, guard)
-            speeds.append(abs(world.robot.state()[1][joint]))
-        runs[name] = np.array(speeds)
-    world.reset()
+    try:
+        for name, guard in (("off", None), ("on", (0.7 * limits, d_g))):
+            if world.constraint is not None:
+                pb.removeConstraint(world.constraint, physicsClientId=world.client)
+                world.constraint = None
+            world.robot.reset(world.q_grasp)
+            speeds = []
+            for _ in range(250):  # 0.5 s
+                step_worlds([world], 1, bias, gain, guard)
+                speeds.append(abs(world.robot.state()[1][joint]))
+            runs[name] = np.array(speeds)
+    finally:
+        if joint == 6:
+            world.close()
+        else:
+            world.reset()
     limit = limits[joint]
     steady = (drive + d_g[joint] * 0.7 * limit) / (damping[joint] + d_g[joint])
     assert runs["off"][:50].max() > limit

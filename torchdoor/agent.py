@@ -82,7 +82,7 @@ class PolicyConfig:
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
-    hold_across_face: bool = True
+    hold_across_face: bool = False
     explore_with_controller: bool = True
     yield_to_motion: bool = True
 

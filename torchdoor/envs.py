@@ -174,7 +174,7 @@ class DoorEnv(_EnvBase):
         self.max_force = float(cc.max_force)
         self.max_torque = float(cc.max_torque)
         # the same inner loop as run_rollouts: the task's damping (and, for a task that learns
-        # torques, the torque cap the damped wrist allows)
+        # torques, the wrist armature of its World and the torque cap the damped wrist allows)
         damping = rc.damping_for(self.task.learn_torques)
         self.world = World(self.task, self.cfg.physics, dt=self.cfg.rollout.dt)
         self._guard = rc.speed_guard_for(self.world.robot.velocity_limits)

@@ -122,7 +122,8 @@ class World:
             physicsClientId=self.client,
         )
         self.robot = Robot(self.client)
-        if self.physics.wrist_armature > 0:
+        armed = self.task.learn_torques or self.physics.wrist_armature_everywhere
+        if armed and self.physics.wrist_armature > 0:
             self.robot.add_armature(self.robot.joints[-1], self.physics.wrist_armature)
         self.mechanism = Mechanism(self.client, self.task, self._urdf_path)
         self.constraint = None
