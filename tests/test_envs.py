@@ -135,7 +135,8 @@ def test_fault_terminates() -> None:
     from torchdoor.learner import load_config
 
     # with every joint's speed limit scaled to 5 %, a hard push down the lever passes one of
-    # them within the first step (the shipped wrist, armature and guard, keeps the real limits)
+    # them within the first step, whatever the wrist (with the armature and a joint-7 guard,
+    # physics.wrist_armature_everywhere, it keeps below the real limits)
     cfg = load_config(overrides=["rollout.velocity_factor=0.05"])
     env = DoorEnv("door", episode_length=1.0, config=cfg)
     try:

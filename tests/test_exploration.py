@@ -162,6 +162,16 @@ def test_a_stopped_motion_holds_the_proportional_push_not_the_integral() -> None
     torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))  # -6 + 5 held
 
 
+def test_plan_tensor_fields_are_every_tensor_field() -> None:
+    """RolloutPlan.select and the learner's per-world choice copy TENSOR_FIELDS: all of them."""
+    import dataclasses
+
+    from torchdoor.agent import RolloutPlan
+
+    names = {f.name for f in dataclasses.fields(RolloutPlan)} - {"greedy", "rollout_index"}
+    assert set(RolloutPlan.TENSOR_FIELDS) == names
+
+
 def test_hold_across_face_leaves_no_push_into_the_face() -> None:
     """policy.hold_across_face: a lever lifted to its stop moves up and 0.4 rad into the face;
     what the stopped motion leaves behind keeps the lift and drops the press into the face."""

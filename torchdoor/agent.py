@@ -55,11 +55,12 @@ class PolicyConfig:
             ``last`` (its last push) or ``accumulate`` (the sum over the motions so far).
         hold_min_travel: driven travel (m) a motion needs before it leaves its push behind.
         hold_across_face: a stopped motion leaves behind only the part of its push across the
-            mechanism's face (the force without its component along the grasp's approach
-            axis). A handle's unlatching travel ends at its stop, where its direction has
-            turned with its arc (a lever lifted 0.4 rad moves 0.4 rad into the face): holding
-            that push whole presses the mechanism into its frame, against a pull that opens it.
-            Which way along the face normal the mechanism opens is left to exploration.
+            mechanism's face (the force without its component along the grasp's initial
+            approach axis, fixed in the base frame). A handle's unlatching travel ends at its
+            stop, where its direction has turned with its arc (a lever lifted 0.4 rad moves
+            0.4 rad into the face): holding that push whole presses the mechanism into its
+            frame, against a pull that opens it. Which way along the face normal the mechanism
+            opens is left to exploration.
         explore_with_controller: the controller drives detected motions during exploration
             (the paper); ``False`` explores with noise alone.
         yield_to_motion: while the controller drives a detected motion, the policy's wrench

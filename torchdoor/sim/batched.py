@@ -232,7 +232,7 @@ def balanced_shares(cost: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
 
 
 class BatchedSimulator:
-    """Run one roll-out in each of ``n_worlds`` worlds per call, across ``n_workers`` processes.
+    """Run one roll-out per row of a plan (up to ``n_worlds``), across ``n_workers`` processes.
 
     Args:
         setup: task and configuration.
@@ -330,8 +330,9 @@ class BatchedSimulator:
                     self.restarts += 1
                     if restarts > self.max_restarts:
                         # leave no worker with an unread reply behind
-                        for j in range(i, n):
-                            self._workers[j].restart()
+                        for j in busy:
+                            if j >= i:
+                                self._workers[j].restart()
                         raise WorkerError(
                             f"giving up after {restarts - 1} restarts: {exc}"
                         ) from exc
