@@ -334,10 +334,7 @@ def test_a_plan_for_some_worlds_runs_only_those(
     for rows in ([2], [3, 0, 1]):
         idx = torch.tensor(rows)
         got = sim2.run(plan.select(idx))
-        want = RolloutResult(
-            **{f.name: getattr(ref, f.name)[idx] for f in dataclasses.fields(RolloutResult)}
-        )
-        _assert_same(got, want)
+        _assert_same(got, ref.select(idx))
     assert sim2._last_length.keys() == before.keys()
     assert all(np.array_equal(sim2._last_length[k], before[k]) for k in before)
     with pytest.raises(ValueError, match="5 worlds"):

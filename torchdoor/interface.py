@@ -178,6 +178,12 @@ class RolloutResult:
             }
         )
 
+    def select(self, idx: Tensor) -> RolloutResult:
+        """The results of the worlds ``idx`` (n,), in that order."""
+        return RolloutResult(
+            **{f: getattr(self, f)[idx] for f in RolloutResult.__dataclass_fields__}
+        )
+
 
 @dataclass(frozen=True)
 class PhysicsSettings:

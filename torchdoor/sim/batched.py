@@ -352,9 +352,7 @@ class BatchedSimulator:
             raise WorkerError("\n".join(errors))
         dealt = RolloutResult.concat([p for p in parts if p is not None])
         order = torch.from_numpy(np.argsort(np.concatenate(shares)))  # back to the plan's order
-        result = RolloutResult(
-            **{f: getattr(dealt, f)[order] for f in RolloutResult.__dataclass_fields__}
-        )
+        result = dealt.select(order)
         if full:
             self._last_length[plan.greedy] = result.length.numpy().copy()
         return result

@@ -86,7 +86,9 @@ def run_rollouts(
         controller = dataclasses.replace(controller, torques=True)
         max_torque = min(max_torque, safe_torque(damping, robot.velocity_limits))
     outer = OuterLoop(K, controller, rollout.outer_dt)
-    face = torch.tensor(approach_axis(task), dtype=torch.float32).expand(K, 3)
+    face = None
+    if policy.hold_across_face:
+        face = torch.tensor(approach_axis(task), dtype=torch.float32).expand(K, 3)
     agent = Agent(
         plan,
         policy,
