@@ -341,6 +341,26 @@ def test_a_plan_for_some_worlds_runs_only_those(
         sim2.run(Learner(_config(), 0.3, 5, seed=0).plan())
 
 
+@pytest.mark.parametrize("workers", [0, 2])
+def test_a_simulator_switched_to_another_task_gives_a_fresh_ones_results(
+    workers: int, task: TaskSpec, cfg: Config, plans: list, reference: list[RolloutResult]
+) -> None:
+    """``load``: worlds of another task in the same processes, with the results of a
+    simulator built for it (the door's reference after a drawer ran first)."""
+    with BatchedSimulator(_setup(load_task("drawer"), cfg), E, n_workers=workers) as sim:
+        pids = sim.worker_pids()
+        drawer = sim.run(plans[0])
+        assert bool(sim._last_length) == (workers > 0)  # dealing predictions: workers only
+        sim.load(_setup(task, cfg))
+        assert not sim._last_length  # predictions of the drawer's lengths are dropped
+        assert sim.worker_pids() == pids  # no process was started
+        for plan, ref in zip(plans, reference, strict=True):
+            _assert_same(sim.run(plan), ref)
+        assert not torch.equal(drawer.opening, reference[0].opening)
+        sim.load(_setup(task, cfg))  # an equal setup changes nothing
+        _assert_same(sim.run(plans[1]), reference[1])
+
+
 def test_balanced_shares_balance_the_sums_within_the_sizes() -> None:
     cost = np.array([60, 15, 15, 60, 15, 60, 15, 15])
     a, b = balanced_shares(cost, [4, 4])

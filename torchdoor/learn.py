@@ -295,12 +295,24 @@ def run(
     resume: bool = False,
     progress: bool = True,
     tensorboard: bool = True,
+    simulator: BatchedSimulator | None = None,
 ) -> RunResult:
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
 
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
+
+    ``simulator``: a :class:`BatchedSimulator` of ``experiments`` worlds to reuse (its workers
+    are switched to this task with :meth:`BatchedSimulator.load` and left open; the results
+    are those of a fresh one), so a series of runs starts its processes once. ``None``
+    starts ``workers`` processes for this run and stops them at its end.
     """
+    if simulator is not None and simulator.n_worlds != experiments:
+        raise ValueError(
+            f"simulator has {simulator.n_worlds} worlds, the run {experiments} experiments"
+        )
+    if simulator is not None:
+        workers = simulator.n_workers
     _writable_folder(logdir)
     learner, elapsed_before = _start_learner(
         task, config, experiments, seed, logdir / "checkpoint.pt", resume
@@ -320,7 +332,11 @@ def run(
     ckpt = _Checkpoint(logdir / "checkpoint.pt", learner, elapsed_before)
     interrupted: str | None = None
     bar = None
-    sim = BatchedSimulator(setup, experiments, n_workers=workers)
+    if simulator is None:
+        sim = BatchedSimulator(setup, experiments, n_workers=workers)
+    else:
+        sim = simulator
+        sim.load(setup)
     ckpt.save()
     try:
         with _sigterm_raises():
@@ -337,7 +353,8 @@ def run(
     finally:
         if bar is not None:
             bar.close()
-        sim.close()
+        if simulator is None:
+            sim.close()
     if interrupted is not None:
         if writer is not None:
             writer.close()

@@ -181,8 +181,11 @@ def plan_trials(
 
 
 # ---------------------------------------------------------------------------- one trial
-def run_trial(trial: Trial, workers: int, out: str) -> dict:
-    """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict."""
+def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> dict:
+    """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict.
+
+    ``simulator``: a :class:`torchdoor.sim.batched.BatchedSimulator` of ``trial.experiments``
+    worlds to reuse (see :func:`torchdoor.learn.run`), or ``None`` for one of its own."""
     import socket
 
     from torchdoor.learn import run
@@ -198,8 +201,36 @@ def run_trial(trial: Trial, workers: int, out: str) -> dict:
         logdir,
         progress=False,
         tensorboard=True,
+        simulator=simulator,
     )
     return {"summary": res.summary, "node": socket.gethostname()}
+
+
+class _SharedSimulator:
+    """One :class:`~torchdoor.sim.batched.BatchedSimulator` for trials run one after another:
+    its worker processes start once and are switched from task to task (a new one only where
+    the number of experiments changes). ``workers = 0`` runs in-process, as ``run`` would."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.sim: Any = None
+
+    def for_trial(self, trial: Trial) -> Any:
+        from torchdoor.sim.batched import BatchedSimulator, SimSetup
+        from torchdoor.sim.task import load_task
+
+        if self.sim is not None and self.sim.n_worlds == trial.experiments:
+            return self.sim
+        self.close()
+        c = trial.load_config()
+        setup = SimSetup(load_task(trial.task), c.physics, c.rollout, c.controller, c.policy)
+        self.sim = BatchedSimulator(setup, trial.experiments, n_workers=self.workers)
+        return self.sim
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
 
 
 def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
@@ -262,10 +293,11 @@ def execute(
 
         bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
     if not use_ray:
+        shared = _SharedSimulator(workers)
         try:
             for t in todo:
                 try:
-                    got = run_trial(t, workers, str(out))
+                    got = run_trial(t, workers, str(out), shared.for_trial(t))
                     results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
                 except (KeyboardInterrupt, ConfigError):
                     raise
@@ -274,6 +306,7 @@ def execute(
                 if bar is not None:
                     bar.update(1)
         finally:
+            shared.close()
             if bar is not None:
                 bar.close()
         return [results[t] for t in trials]

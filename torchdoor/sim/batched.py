@@ -117,6 +117,14 @@ def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int, worker_id: in
             msg = conn.recv()
             if msg[0] == "stop":
                 break
+            if msg[0] == "load":  # another task: new worlds, the same process
+                try:
+                    share.close()
+                    share = _LocalShare(msg[1], n_worlds)
+                    conn.send(("ready", os.getpid()))
+                except Exception:
+                    conn.send(("error", traceback.format_exc()))
+                continue
             if msg[0] == "run":
                 try:
                     result = share.run(_plan_from_numpy(msg[1]))
@@ -161,6 +169,12 @@ class _Worker:
         if kind == "error":
             raise WorkerError(f"simulation worker {self.worker_id} failed to start:\n{payload}")
         self.pending = False
+
+    def load(self, setup: SimSetup) -> None:
+        """Send another setup; :meth:`wait_ready` reads the answer. A restart uses it too."""
+        self.setup = setup
+        self.conn.send(("load", setup))
+        self.pending = True
 
     def send_plan(self, plan: RolloutPlan) -> None:
         self.conn.send(("run", _plan_to_numpy(plan)))
@@ -356,6 +370,36 @@ class BatchedSimulator:
         if full:
             self._last_length[plan.greedy] = result.length.numpy().copy()
         return result
+
+    def load(self, setup: SimSetup) -> None:
+        """Switch to another task or configuration, keeping the worker processes.
+
+        Each worker closes its worlds and builds ``n_worlds`` new ones from ``setup``: the
+        same worlds a new simulator would build, without the seconds a process takes to start
+        (imports). Roll-outs are a pure function of their plan and setup, so the results are
+        those of a fresh simulator. The length predictions of :meth:`shares` start over. An
+        equal setup changes nothing.
+        """
+        if setup == self.setup:
+            return
+        self._last_length = {}
+        self.setup = setup
+        if self._local is not None:
+            self._local.close()
+            self._local = _LocalShare(setup, self.n_worlds)
+            return
+        if not self._workers:
+            raise RuntimeError("BatchedSimulator is closed")
+        try:
+            for w in self._workers:
+                w.load(setup)
+            for w in self._workers:
+                w.wait_ready()
+        except (EOFError, TimeoutError, OSError) as exc:
+            # a worker that died on the way is started again with the new setup
+            log.warning("%s; restarting the simulation workers", exc)
+            for w in self._workers:
+                w.restart()
 
     def worker_pids(self) -> list[int]:
         return [w.proc.pid for w in self._workers if w.proc.pid is not None]
