@@ -9,6 +9,7 @@ learner:
   decay_from: found     # the noise decays from an experiment's first success on; "start" = the paper
   grow: 1.15            # until an experiment's first success its variance grows 15 % per roll-out...
   grow_max: 4.0         # ...up to 4x sigma2: a search that finds nothing widens (1 = off)
+  restart: sigma2       # at an experiment's first success its decay starts at sigma2; "widened": at the width that found it
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
   h: 10.0               # PI^2 eliteness
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
@@ -54,7 +55,7 @@ policy:
   blend: add            # "switch" = Algorithm 1 as printed
   hold: accumulate      # "none" = Algorithm 1 as printed
   hold_min_travel: 0.01 # m of driven travel before a motion leaves its push behind
-  hold_across_face: false # true: a stopped motion leaves only its push across the face (README: faster, see Results)
+  hold_face: whole      # "across": a stopped motion leaves only its push across the face; "no_push_in": all but a push into it (README)
   yield_to_motion: true # exploration never pushes against a motion the controller drives (false = the paper)
 rollout:
   episode_length: 6.0   # s

@@ -31,6 +31,22 @@ def test_variance_widens_until_found_then_restarts_and_decays() -> None:
     assert lr.experiment_sigma2()[0].item() == pytest.approx(200.0)  # capped at 4 sigma2
 
 
+def test_restart_widened_decays_from_the_width_that_found_the_opening() -> None:
+    """``restart: widened``: from its first success an experiment's variance decays from the
+    grown variance of the roll-out that succeeded, not from sigma2."""
+    lr = _learner("learner.restart=widened", "learner.grow=1.15", "learner.grow_max=4")
+    # experiment 0 succeeded in roll-out 4 (found_at 5), experiment 1 in roll-out 14 (capped)
+    lr.found_at = torch.tensor([5, 15, -1])
+    for i in range(15, 25):
+        lr.rollout_index = i
+        got = lr.experiment_sigma2()
+        assert got[0].item() == pytest.approx(50 * 1.15**4 * 0.97 ** (i - 5), rel=1e-6)
+        assert got[1].item() == pytest.approx(200 * 0.97 ** (i - 15), rel=1e-6)
+        assert got[2].item() == pytest.approx(200.0, rel=1e-6)  # still searching
+    with pytest.raises(ConfigError, match="restart"):
+        load_config(overrides=["learner.restart=grown"])
+
+
 def test_growth_off_is_the_previous_schedule() -> None:
     lr = _learner("learner.grow=1.0")
     lr.found_at = torch.tensor([-1, 2, -1])
@@ -172,36 +188,41 @@ def test_plan_tensor_fields_are_every_tensor_field() -> None:
     assert set(RolloutPlan.TENSOR_FIELDS) == names
 
 
-def test_hold_across_face_leaves_no_push_into_the_face() -> None:
-    """policy.hold_across_face: a lever lifted to its stop moves up and 0.4 rad into the face;
-    what the stopped motion leaves behind keeps the lift and drops the press into the face."""
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_hold_face_leaves_no_push_into_the_face(sign: float) -> None:
+    """policy.hold_face: a lever lifted to its stop moves up and 0.4 rad into the face (sign
+    +1); what the stopped motion leaves behind keeps the lift and drops the press into the
+    face (``across``, ``no_push_in``). A pull away from the face (sign -1: a released flap
+    coming toward the robot) is kept by ``no_push_in`` only."""
     from torchdoor.agent import Agent, PolicyConfig, across
 
-    up_and_in = torch.tensor([[math.sin(0.4), 0.0, math.cos(0.4)]])  # the lever's last direction
+    last = torch.tensor([[sign * math.sin(0.4), 0.0, math.cos(0.4)]])  # the motion's direction
     face = torch.tensor([[1.0, 0.0, 0.0]])  # approach axis: into the face is +x
     held = {}
-    for on in (False, True):
+    for mode in ("whole", "across", "no_push_in"):
         agent, obs = _agent_and_obs(False, hold="accumulate")
         agent = Agent(
             agent.plan,
-            PolicyConfig(yield_to_motion=False, hold="accumulate", hold_across_face=on),
+            PolicyConfig(yield_to_motion=False, hold="accumulate", hold_face=mode),
             6.0,
             0.1,
             max_force=40.0,
             max_torque=5.0,
             face_normal=face,
         )
-        obs["wrench"] = torch.cat([10.0 * up_and_in, torch.zeros(1, 3)], dim=-1)
-        obs["direction"] = up_and_in
+        obs["wrench"] = torch.cat([10.0 * last, torch.zeros(1, 3)], dim=-1)
+        obs["direction"] = last
         obs["speed"] = torch.tensor([0.1])
         for k in range(3):  # 15 mm of driven travel
             agent.act(0.05 * k, obs, 0.05)
         obs["moving"] = torch.tensor([False])
         obs["speed"] = torch.tensor([0.0])
         agent.act(0.15, obs, 0.05)
-        held[on] = agent.held[0, :3].clone()
-    torch.testing.assert_close(held[False], 10.0 * up_and_in[0])  # 3.9 N pressed into the face
-    torch.testing.assert_close(held[True], torch.tensor([0.0, 0.0, 10.0 * math.cos(0.4)]))
+        held[mode] = agent.held[0, :3].clone()
+    lift = torch.tensor([0.0, 0.0, 10.0 * math.cos(0.4)])
+    torch.testing.assert_close(held["whole"], 10.0 * last[0])  # 3.9 N along the face normal
+    torch.testing.assert_close(held["across"], lift)
+    torch.testing.assert_close(held["no_push_in"], lift if sign > 0 else 10.0 * last[0])
     # the projection itself: torques untouched, the force loses its normal component only
     w = torch.tensor([[3.0, -2.0, 1.0, 0.1, 0.2, 0.3]])
     n = torch.tensor([[0.6, 0.8, 0.0]])
@@ -209,3 +230,7 @@ def test_hold_across_face_leaves_no_push_into_the_face() -> None:
     assert float((out[0, :3] * n[0]).sum()) == pytest.approx(0.0, abs=1e-6)
     torch.testing.assert_close(out[0, 3:], w[0, 3:])
     torch.testing.assert_close(out[0, :3] + (w[0, :3] * n[0]).sum() * n[0], w[0, :3])
+    # keep_pull: a component along +normal goes (w . n = 0.2 N), one along -normal stays
+    torch.testing.assert_close(across(w, n, keep_pull=True), out)
+    pull = torch.cat([-w[:, :3], w[:, 3:]], dim=-1)
+    torch.testing.assert_close(across(pull, n, keep_pull=True), pull)

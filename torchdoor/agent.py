@@ -54,13 +54,16 @@ class PolicyConfig:
         hold: what the controller's push leaves behind when a motion stops: ``none``,
             ``last`` (its last push) or ``accumulate`` (the sum over the motions so far).
         hold_min_travel: driven travel (m) a motion needs before it leaves its push behind.
-        hold_across_face: a stopped motion leaves behind only the part of its push across the
-            mechanism's face (the force without its component along the grasp's initial
-            approach axis, fixed in the base frame). A handle's unlatching travel ends at its
-            stop, where its direction has turned with its arc (a lever lifted 0.4 rad moves
-            0.4 rad into the face): holding that push whole presses the mechanism into its
-            frame, against a pull that opens it. Which way along the face normal the mechanism
-            opens is left to exploration.
+        hold_face: what of a stopped motion's push is held, relative to the mechanism's face
+            (the grasp's initial approach axis, fixed in the base frame): ``whole`` (all of
+            it), ``across`` (only its part across the face: the component along the axis is
+            dropped) or ``no_push_in`` (all but a push into the face: a pull away from it
+            stays). A handle's unlatching travel ends at its stop, where its direction has
+            turned with its arc (a lever lifted 0.4 rad moves 0.4 rad into the face): holding
+            that push whole presses the mechanism into its frame, against a pull that opens
+            it; ``across`` also drops the pull that keeps a released flap or door coming
+            toward the robot. Which way along the face normal the mechanism opens is left to
+            exploration.
         explore_with_controller: the controller drives detected motions during exploration
             (the paper); ``False`` explores with noise alone.
         yield_to_motion: while the controller drives a detected motion, the policy's wrench
@@ -83,7 +86,7 @@ class PolicyConfig:
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
-    hold_across_face: bool = False
+    hold_face: Literal["whole", "across", "no_push_in"] = "whole"
     explore_with_controller: bool = True
     yield_to_motion: bool = True
 
@@ -148,10 +151,14 @@ class RolloutPlan:
         return RolloutPlan(**tensors, greedy=self.greedy, rollout_index=self.rollout_index)
 
 
-def across(wrench: Tensor, normal: Tensor) -> Tensor:
-    """``wrench`` (K, 6) with its force's component along the unit ``normal`` (K, 3) removed."""
+def across(wrench: Tensor, normal: Tensor, keep_pull: bool = False) -> Tensor:
+    """``wrench`` (K, 6) with its force's component along the unit ``normal`` (K, 3) removed;
+    with ``keep_pull`` only a positive one (a push along ``normal``, into the face)."""
     f = wrench[:, :3]
-    f = f - (f * normal).sum(-1, keepdim=True) * normal
+    along = (f * normal).sum(-1, keepdim=True)
+    if keep_pull:
+        along = along.clamp_min(0.0)
+    f = f - along * normal
     return torch.cat([f, wrench[:, 3:]], dim=-1)
 
 
@@ -165,7 +172,7 @@ class Agent:
         learn_dt: period of the learning signals (s); indexes ``plan.time_noise``.
         max_force, max_torque: norm caps of the commanded wrench (N, N m).
         face_normal: (K, 3) unit approach axis of each world's grasp, base frame (for
-            ``policy.hold_across_face``); ``None`` holds pushes whole.
+            ``policy.hold_face``); ``None`` holds pushes whole.
     """
 
     def __init__(
@@ -197,7 +204,7 @@ class Agent:
         self.any_valid = bool(plan.valid.any())
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
         self.w = w
-        self.face_normal = face_normal if policy.hold_across_face else None
+        self.face_normal = face_normal if policy.hold_face != "whole" else None
 
     def time_phase(self, t: float) -> float:
         """Canonical phase (18) at time t: exp(-alpha_s t / T)."""
@@ -290,7 +297,7 @@ class Agent:
             stopped = (self.prev_moving & ~use_ctrl & went).unsqueeze(-1)
             left = self.last_ctrl
             if self.face_normal is not None:
-                left = across(left, self.face_normal)
+                left = across(left, self.face_normal, self.cfg.hold_face == "no_push_in")
             if self.cfg.hold == "last":
                 self.held = torch.where(stopped, left, self.held)
             elif self.cfg.hold == "accumulate":

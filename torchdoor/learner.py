@@ -47,9 +47,13 @@ class LearnerConfig:
             variance is multiplied by ``grow`` per roll-out (``sigma2 * grow**l``, at most
             ``sigma2 * grow_max``): a search that finds nothing widens instead of dead-ending
             where its noise no longer starts the unlatching motion. From the first success on
-            the variance restarts at ``sigma2`` and decays as ``decay_from`` says. 1 = off.
+            the variance restarts (``restart``) and decays as ``decay_from`` says. 1 = off.
         grow_max: cap of the growth, as a multiple of ``sigma2``. Both act with
             ``decay_from: found``.
+        restart: the variance an experiment's decay starts from at its first success:
+            ``sigma2`` or ``widened`` (the grown variance of the roll-out that succeeded: the
+            width that found the opening keeps finding it while the policy learns it, instead
+            of dropping up to ``grow_max``-fold the moment it first worked).
         noise: ``weights`` (one Gaussian draw per kernel and roll-out: smooth in time) or
             ``time`` (a fresh draw each learning sample, as in Algorithm 1 lines 10–11).
         h: PI² eliteness.
@@ -108,6 +112,7 @@ class LearnerConfig:
     decay_from: Literal["start", "found"] = "found"
     grow: float = 1.15
     grow_max: float = 4.0
+    restart: Literal["sigma2", "widened"] = "sigma2"
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
@@ -245,6 +250,9 @@ class Learner:
         lc = self.cfg.learner
         if lc.grow == 1:
             return decayed
+        if lc.restart == "widened":  # the width of the roll-out that first succeeded
+            at = (self.found_at - 1).clamp_min(0).double()
+            decayed = decayed * (lc.grow**at).clamp_max(lc.grow_max).float()
         widened = lc.sigma2 * min(lc.grow**i, lc.grow_max)
         return torch.where(self.found_at >= 0, decayed, torch.full_like(decayed, widened))
 

@@ -87,7 +87,7 @@ def run_rollouts(
         max_torque = min(max_torque, safe_torque(damping, robot.velocity_limits))
     outer = OuterLoop(K, controller, rollout.outer_dt)
     face = None
-    if policy.hold_across_face:
+    if policy.hold_face != "whole":
         face = torch.tensor(approach_axis(task), dtype=torch.float32).expand(K, 3)
     agent = Agent(
         plan,
