@@ -165,6 +165,9 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", type=Path, required=True, help="folder of per-(task, seed) records")
     args = ap.parse_args()
+    import torch
+
+    torch.set_num_threads(1)  # as the CLIs: the learner's small tensors, the cores to the workers
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     records = []

@@ -490,6 +490,10 @@ def describe_config(config: Config) -> str:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
+    # the learner's tensors are small (E x D x M): intra-op threads would only contend with the
+    # simulation workers for the cores (RolloutPlan.select: 0.06 ms with one, 16 ms with two
+    # while the workers step); results are the same
+    torch.set_num_threads(1)
     if args.print_config:
         try:
             overrides = list(args.overrides)

@@ -442,6 +442,11 @@ def _search(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    import torch
+
+    # trials run here: the learner's tensors are small, intra-op threads would only contend
+    # with the simulation workers for the cores (see torchdoor.learn.main)
+    torch.set_num_threads(1)
     t0 = time.monotonic()
     try:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
