@@ -42,30 +42,11 @@ def classify(learner: Any) -> list[str]:
     ]
 
 
-class Simulators:
-    """One simulator for every (task, seed) of the protocol: its worker processes start once
-    and :func:`torchdoor.learn.run` switches them from task to task (same results)."""
-
-    def __init__(self) -> None:
-        self.sim: Any = None
-
-    def get(self, task: Any, config: Any, experiments: int, workers: int) -> Any:
-        from torchdoor.sim.batched import BatchedSimulator, SimSetup
-
-        if self.sim is None:
-            c = config
-            setup = SimSetup(task, c.physics, c.rollout, c.controller, c.policy)
-            self.sim = BatchedSimulator(setup, experiments, n_workers=workers)
-        return self.sim
-
-    def close(self) -> None:
-        if self.sim is not None:
-            self.sim.close()
-
-
 def run_one(
-    task_arg: str, seed: int, args: argparse.Namespace, out: Path, sims: Simulators | None = None
+    task_arg: str, seed: int, args: argparse.Namespace, out: Path, shared: Any = None
 ) -> dict[str, Any]:
+    """One (task, seed) record, or the one already in ``out``. ``shared``: a
+    :class:`torchdoor.sim.batched.SharedSimulator` whose workers every record reuses."""
     import tempfile
 
     from torchdoor.learn import DEFAULT_CONFIG, load_config, run
@@ -78,7 +59,13 @@ def run_one(
     config = load_config(
         args.config or DEFAULT_CONFIG, [*args.set, f"learner.rollouts={args.rollouts}"]
     )
-    sim = None if sims is None else sims.get(task, config, args.experiments, args.workers)
+    sim = None
+    if shared is not None:
+        from torchdoor.sim.batched import SimSetup
+
+        c = config
+        setup = SimSetup(task, c.physics, c.rollout, c.controller, c.policy)
+        sim = shared.get(setup, args.experiments)
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         res = run(
@@ -171,17 +158,19 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     records = []
-    sims = Simulators()
+    from torchdoor.sim.batched import SharedSimulator
+
+    shared = SharedSimulator(args.workers)  # worker processes start once, for every record
     for task in expand(args.tasks):
         for seed in args.seeds:
-            rec = run_one(task, seed, args, args.out, sims)
+            rec = run_one(task, seed, args, args.out, shared)
             print(
                 f"{rec['task']} s{seed}: {sum(x is not None for x in rec['rollouts_to_learn'])}"
                 f"/{len(rec['kinds'])} learned, {rec['wall_time_s']:.0f} s",
                 flush=True,
             )
             records.append(rec)
-    sims.close()
+    shared.close()
     print(f"\nseeds {args.seeds}, {args.experiments} x {args.rollouts}, settings {args.set}\n")
     print(table(records, args.rollouts))
     print(f"\ntotal wall time {time.monotonic() - t0:.0f} s")

@@ -361,6 +361,21 @@ def test_a_simulator_switched_to_another_task_gives_a_fresh_ones_results(
         _assert_same(sim.run(plans[1]), reference[1])
 
 
+def test_a_shared_simulator_starts_new_workers_only_for_another_number_of_worlds(
+    task: TaskSpec, cfg: Config
+) -> None:
+    from torchdoor.sim.batched import SharedSimulator
+
+    with SharedSimulator(n_workers=1) as shared:
+        a = shared.get(_setup(task, cfg), E)
+        pids = a.worker_pids()
+        b = shared.get(_setup(load_task("drawer"), cfg), E)  # run() loads the new setup
+        assert b is a and b.worker_pids() == pids
+        c = shared.get(_setup(task, cfg), E + 1)
+        assert c is not a and c.n_worlds == E + 1 and not a._workers  # the old one closed
+    assert shared.sim is None and not c._workers
+
+
 def test_balanced_shares_balance_the_sums_within_the_sizes() -> None:
     cost = np.array([60, 15, 15, 60, 15, 60, 15, 15])
     a, b = balanced_shares(cost, [4, 4])

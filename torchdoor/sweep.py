@@ -206,31 +206,12 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
     return {"summary": res.summary, "node": socket.gethostname()}
 
 
-class _SharedSimulator:
-    """One :class:`~torchdoor.sim.batched.BatchedSimulator` for trials run one after another:
-    its worker processes start once and are switched from task to task (a new one only where
-    the number of experiments changes). ``workers = 0`` runs in-process, as ``run`` would."""
+def _setup(trial: Trial) -> Any:  # -> torchdoor.sim.batched.SimSetup
+    from torchdoor.sim.batched import SimSetup
+    from torchdoor.sim.task import load_task
 
-    def __init__(self, workers: int) -> None:
-        self.workers = workers
-        self.sim: Any = None
-
-    def for_trial(self, trial: Trial) -> Any:
-        from torchdoor.sim.batched import BatchedSimulator, SimSetup
-        from torchdoor.sim.task import load_task
-
-        if self.sim is not None and self.sim.n_worlds == trial.experiments:
-            return self.sim
-        self.close()
-        c = trial.load_config()
-        setup = SimSetup(load_task(trial.task), c.physics, c.rollout, c.controller, c.policy)
-        self.sim = BatchedSimulator(setup, trial.experiments, n_workers=self.workers)
-        return self.sim
-
-    def close(self) -> None:
-        if self.sim is not None:
-            self.sim.close()
-            self.sim = None
+    c = trial.load_config()
+    return SimSetup(load_task(trial.task), c.physics, c.rollout, c.controller, c.policy)
 
 
 def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
@@ -293,11 +274,14 @@ def execute(
 
         bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
     if not use_ray:
-        shared = _SharedSimulator(workers)
+        from torchdoor.sim.batched import SharedSimulator
+
+        # one set of worker processes for the trials run here, switched from task to task
+        shared = SharedSimulator(workers)
         try:
             for t in todo:
                 try:
-                    got = run_trial(t, workers, str(out), shared.for_trial(t))
+                    got = run_trial(t, workers, str(out), shared.get(_setup(t), t.experiments))
                     results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
                 except (KeyboardInterrupt, ConfigError):
                     raise

@@ -418,3 +418,32 @@ class BatchedSimulator:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class SharedSimulator:
+    """One :class:`BatchedSimulator` for runs made one after another (a sweep, a protocol over
+    tasks and seeds): its workers start at the first run and are switched to each next one's
+    setup (:meth:`BatchedSimulator.load`), so only a change of the number of worlds starts new
+    processes. Close it (or use it as a context manager) when the runs are done."""
+
+    def __init__(self, n_workers: int) -> None:
+        self.n_workers = n_workers
+        self.sim: BatchedSimulator | None = None
+
+    def get(self, setup: SimSetup, n_worlds: int) -> BatchedSimulator:
+        """A simulator of ``n_worlds`` worlds; :func:`torchdoor.learn.run` loads its setup."""
+        if self.sim is None or self.sim.n_worlds != n_worlds:
+            self.close()
+            self.sim = BatchedSimulator(setup, n_worlds, n_workers=self.n_workers)
+        return self.sim
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+
+    def __enter__(self) -> SharedSimulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
