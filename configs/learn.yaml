@@ -9,7 +9,7 @@ learner:
   decay_from: found     # the noise decays from an experiment's first success on; "start" = the paper
   grow: 1.15            # until an experiment's first success its variance grows 15 % per roll-out...
   grow_max: 4.0         # ...up to 4x sigma2: a search that finds nothing widens (1 = off)
-  restart: sigma2       # at an experiment's first success its decay starts at sigma2; "widened": at the width that found it
+  restart: widened      # at an experiment's first success its decay starts at the width that found it ("sigma2": at sigma2)
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
   h: 10.0               # PI^2 eliteness
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
@@ -55,7 +55,7 @@ policy:
   blend: add            # "switch" = Algorithm 1 as printed
   hold: accumulate      # "none" = Algorithm 1 as printed
   hold_min_travel: 0.01 # m of driven travel before a motion leaves its push behind
-  hold_face: whole      # "across": a stopped motion leaves only its push across the face; "no_push_in": all but a push into it (README)
+  hold_face: no_push_in # a stopped motion leaves behind all of its push but a push into the face ("whole": all; "across": only across it)
   yield_to_motion: true # exploration never pushes against a motion the controller drives (false = the paper)
 rollout:
   episode_length: 6.0   # s
@@ -63,7 +63,10 @@ rollout:
   outer_dt: 0.05        # paper: outer loop 0.05 s
   learn_dt: 0.1         # paper: learning signals at 0.1 s
   speed_guard: 0.7      # the inner loop damps joints above 0.7 of their velocity limit (0 = the paper)
+  speed_guard_damping: [10, 10, 5, 5, 2.5, 1.5, 2.0]  # N m s/rad on the excess, per joint (the last needs the wrist armature)
 costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
   control_weight: 0.001 # R of (13) on the policy share of the wrench, per N^2 s
+physics:
+  wrist_armature_everywhere: true  # the wrist motor's armature (0.005 kg m^2) in every task; false = the URDF's bare flange

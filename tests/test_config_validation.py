@@ -742,3 +742,19 @@ def test_property_valid_random_learn_config_loads(prop_dir: Path, data: dict[str
     cfg = load_config(_write(prop_dir, data, "valid_learn.yaml"))
     assert cfg.learner.rollouts == data["learner"]["rollouts"]
     assert cfg.controller.v_off <= cfg.controller.v_on
+
+
+def test_a_guard_on_the_bare_flange_is_refused() -> None:
+    """The last joint's speed guard (2.0 N m s/rad) needs the wrist armature: without it the
+    explicit damping is past the flange's stability bound, and the error says what to set."""
+    from torchdoor.learner import load_config
+
+    with pytest.raises(ConfigError, match=r"speed_guard_damping.*wrist_armature_everywhere"):
+        load_config(overrides=["physics.wrist_armature_everywhere=false"])
+    cfg = load_config(
+        overrides=[
+            "physics.wrist_armature_everywhere=false",
+            "rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,0]",
+        ]
+    )
+    assert cfg.rollout.speed_guard_damping[6] == 0.0

@@ -17,7 +17,11 @@ def _learner(*overrides: str, E: int = 3) -> Learner:
 
 def test_variance_widens_until_found_then_restarts_and_decays() -> None:
     lr = _learner(
-        "learner.sigma2=50", "learner.grow=1.15", "learner.grow_max=4", "learner.decay=0.97"
+        "learner.sigma2=50",
+        "learner.grow=1.15",
+        "learner.grow_max=4",
+        "learner.decay=0.97",
+        "learner.restart=sigma2",
     )
     lr.found_at = torch.tensor([-1, 3, -1])  # experiment 1 stored its first success at roll-out 3
     for i in range(25):

@@ -211,17 +211,15 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(
     world: World, task: TaskSpec, joint: int, drive: float
 ) -> None:
     """A wrist joint of the free arm driven by a constant torque (joint 6: 2 N m, the shipped
-    guard; the last joint: 0.5 N m, in the fault-free wrist: armature on and 2.0 N m s/rad):
+    guard; the last joint: 0.5 N m, the fault-free wrist: armature and 2.0 N m s/rad):
     without the guard it passes its velocity limit within 0.1 s; with it, it settles where the
     guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed form: 0.93 and 0.76 of
     the limit; one 2 ms step of overshoot on joint 6), without oscillating."""
     cfg = RolloutConfig()
     damping = np.asarray(cfg.joint_damping, dtype=float)
     d_g = np.asarray(cfg.speed_guard_damping, dtype=float)
-    if joint == 6:
-        assert d_g[6] == 0.0  # unguarded by default: the bare flange cannot take it
-        d_g[6] = 2.0
-        world = World(task, PhysicsSettings(wrist_armature_everywhere=True))
+    if joint == 6:  # guarded by default: the wrist carries its motor's armature
+        assert d_g[6] == 2.0 and PhysicsSettings().wrist_armature_everywhere
     limits = world.robot.velocity_limits
     # turn toward the farther joint limit: 0.5 s at the guarded speed stays inside the range
     sign = 1.0 if world.q_grasp[joint] <= 0 else -1.0
@@ -241,10 +239,7 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(
                 speeds.append(abs(world.robot.state()[1][joint]))
             runs[name] = np.array(speeds)
     finally:
-        if joint == 6:
-            world.close()
-        else:
-            world.reset()
+        world.reset()
     limit = limits[joint]
     steady = (drive + d_g[joint] * 0.7 * limit) / (damping[joint] + d_g[joint])
     assert runs["off"][:50].max() > limit

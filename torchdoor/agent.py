@@ -86,7 +86,7 @@ class PolicyConfig:
     blend: Literal["switch", "add"] = "add"
     hold: Literal["none", "last", "accumulate"] = "accumulate"
     hold_min_travel: float = 0.01
-    hold_face: Literal["whole", "across", "no_push_in"] = "whole"
+    hold_face: Literal["whole", "across", "no_push_in"] = "no_push_in"
     explore_with_controller: bool = True
     yield_to_motion: bool = True
 

@@ -56,13 +56,15 @@ class RolloutConfig:
             exploration noise, the controller, a mechanism's spring), a joint nearing its limit
             meets a resistance that grows with the excess instead of a velocity fault.
         speed_guard_damping: the guard's damping per joint (N m s/rad): 5 x ``joint_damping``
-            on joints 1-6, none on the last joint, whose bare inertia makes explicit damping at
-            ``dt`` stable only below ~0.09 N m s/rad (2 I / dt with the flange's 8.8e-5 kg m^2);
-            where it carries ``PhysicsSettings.wrist_armature`` (torque tasks, or every task
-            with ``wrist_armature_everywhere``) up to ~5 N m s/rad is stable, and 2.0 there
-            removes the room door's velocity faults. A free wrist joint 6 driven by 2 N m
-            settles at 0.93 of its limit with 1.5 and oscillates with 6; the armature-loaded
-            last joint driven by 0.5 N m settles at 0.76 of its limit with 2.0.
+            on joints 1-6 and 2.0 on the last joint, which carries
+            ``PhysicsSettings.wrist_armature`` (``wrist_armature_everywhere``): up to
+            ~5 N m s/rad is stable there, and 2.0 removes the room door's velocity faults. The
+            bare flange (``wrist_armature_everywhere: false``) makes explicit damping at ``dt``
+            stable only below ~0.09 N m s/rad (2 I / dt with its 8.8e-5 kg m^2): then the last
+            value must be at most 0.09 (0: unguarded, the previous default). A free wrist
+            joint 6 driven by 2 N m settles at 0.93 of its limit with 1.5 and oscillates with
+            6; the armature-loaded last joint driven by 0.5 N m settles at 0.76 of its limit
+            with 2.0.
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
     """
 
@@ -76,7 +78,7 @@ class RolloutConfig:
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
     speed_guard: float = 0.7
-    speed_guard_damping: tuple[float, ...] = (10.0, 10.0, 5.0, 5.0, 2.5, 1.5, 0.0)
+    speed_guard_damping: tuple[float, ...] = (10.0, 10.0, 5.0, 5.0, 2.5, 1.5, 2.0)
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0")
@@ -205,17 +207,17 @@ class PhysicsSettings:
             motor whose reflected inertia is orders of magnitude larger; 0.005 kg m^2 is a
             conservative share of it, and with it the wrist can be damped (up to
             2 I / dt ~ 5 N m s/rad) like the other joints.
-        wrist_armature_everywhere: the armature in force-only tasks too; with the last joint's
-            speed guard (``rollout.speed_guard_damping`` 2.0 on joint 7) the room door's
-            velocity faults go to 0 (README: the fault-free wrist). Off: force-only tasks keep
-            the URDF as it is.
+        wrist_armature_everywhere: the armature in force-only tasks too (the default); with the
+            last joint's speed guard (``rollout.speed_guard_damping`` 2.0 on joint 7) the room
+            door's velocity faults go to 0 (README: the fault-free wrist). Off: force-only tasks
+            keep the URDF's bare flange (and the last joint must go unguarded).
     """
 
     solver_iterations: int = 30
     gravity: float = 9.81
     grasp_max_force: float = 2000.0
     wrist_armature: float = 0.005
-    wrist_armature_everywhere: bool = False
+    wrist_armature_everywhere: bool = True
 
     def __post_init__(self) -> None:
         require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")

@@ -112,7 +112,7 @@ class LearnerConfig:
     decay_from: Literal["start", "found"] = "found"
     grow: float = 1.15
     grow_max: float = 4.0
-    restart: Literal["sigma2", "widened"] = "sigma2"
+    restart: Literal["sigma2", "widened"] = "widened"
     noise: Literal["weights", "time"] = "weights"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
@@ -152,6 +152,16 @@ class Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     costs: CostConfig = field(default_factory=CostConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+
+    def __post_init__(self) -> None:
+        # a guard on the bare flange (no armature) is explicit damping past its stability bound
+        require(
+            self.physics.wrist_armature_everywhere or self.rollout.speed_guard_damping[6] <= 0.09,
+            "rollout.speed_guard_damping",
+            f"{self.rollout.speed_guard_damping[6]} N m s/rad on the last joint needs "
+            "physics.wrist_armature_everywhere: true (the bare flange is stable only below "
+            "0.09); set its last value to 0 to keep the URDF's wrist",
+        )
 
 
 class Simulator(Protocol):
