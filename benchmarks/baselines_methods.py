@@ -228,17 +228,22 @@ def run_cmaes(
 
 def _sb3_model(algo: str, env: Any, seed: int, episode_steps: int, **kwargs: Any) -> Any:
     from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.logger import Logger
 
     if algo == "sac":
         params: dict[str, Any] = {"learning_starts": 100}
         params.update(kwargs)
-        return SAC("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **params)
-    if algo == "ppo":
+        model = SAC("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **params)
+    elif algo == "ppo":
         # an update every 5 episodes (SB3's 2048 steps would be 17 episodes of 120 steps)
         params = {"n_steps": 5 * episode_steps, "batch_size": episode_steps}
         params.update(kwargs)
-        return PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **params)
-    raise ValueError(f"unknown stable-baselines3 algorithm {algo!r} (sac or ppo)")
+        model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **params)
+    else:
+        raise ValueError(f"unknown stable-baselines3 algorithm {algo!r} (sac or ppo)")
+    # a logger with no outputs: SB3's default one makes a /tmp/SB3-<time> folder per model
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def run_sb3(
