@@ -59,13 +59,6 @@ def run_one(
     config = load_config(
         args.config or DEFAULT_CONFIG, [*args.set, f"learner.rollouts={args.rollouts}"]
     )
-    sim = None
-    if shared is not None:
-        from torchdoor.sim.batched import SimSetup
-
-        c = config
-        setup = SimSetup(task, c.physics, c.rollout, c.controller, c.policy)
-        sim = shared.get(setup, args.experiments)
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         res = run(
@@ -77,7 +70,7 @@ def run_one(
             Path(tmp),
             progress=False,
             tensorboard=False,
-            simulator=sim,
+            simulator=shared,
         )
     kinds = classify(res.learner)
     h = res.learner.history

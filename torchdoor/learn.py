@@ -30,7 +30,7 @@ import yaml
 
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
 from torchdoor.learner import DEFAULT_CONFIG, Config, CycleRecord, Learner, load_config
-from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError
+from torchdoor.sim.batched import BatchedSimulator, SharedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
 from torchdoor.storage import atomic_save, atomic_write_text, load_tensors, provenance
@@ -295,22 +295,18 @@ def run(
     resume: bool = False,
     progress: bool = True,
     tensorboard: bool = True,
-    simulator: BatchedSimulator | None = None,
+    simulator: SharedSimulator | None = None,
 ) -> RunResult:
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
 
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
 
-    ``simulator``: a :class:`BatchedSimulator` of ``experiments`` worlds to reuse (its workers
-    are switched to this task with :meth:`BatchedSimulator.load` and left open; the results
-    are those of a fresh one), so a series of runs starts its processes once. ``None``
-    starts ``workers`` processes for this run and stops them at its end.
+    ``simulator``: a :class:`SharedSimulator` whose workers this run uses (switched to this
+    task with :meth:`BatchedSimulator.load` and left open; the results are those of a fresh
+    simulator), so a series of runs starts its processes once; its ``n_workers`` replaces
+    ``workers``. ``None`` starts ``workers`` processes for this run and stops them at its end.
     """
-    if simulator is not None and simulator.n_worlds != experiments:
-        raise ValueError(
-            f"simulator has {simulator.n_worlds} worlds, the run {experiments} experiments"
-        )
     if simulator is not None:
         workers = simulator.n_workers
     _writable_folder(logdir)
@@ -335,8 +331,8 @@ def run(
     if simulator is None:
         sim = BatchedSimulator(setup, experiments, n_workers=workers)
     else:
-        sim = simulator
-        sim.load(setup)
+        sim = simulator.get(setup, experiments)
+        sim.load(setup)  # nothing to do where get() has just built it for this setup
     ckpt.save()
     try:
         with _sigterm_raises():

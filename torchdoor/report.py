@@ -148,10 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    # the learner's tensors are small (E x D x M): intra-op threads would only contend with the
-    # simulation workers for the cores (RolloutPlan.select: 0.06 ms with one, 16 ms with two
-    # while the workers step); results are the same
-    torch.set_num_threads(1)
+    torch.set_num_threads(1)  # the learner's small tensors, the cores to the workers (learn.main)
     try:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
             raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")

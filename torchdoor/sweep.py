@@ -184,8 +184,8 @@ def plan_trials(
 def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> dict:
     """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict.
 
-    ``simulator``: a :class:`torchdoor.sim.batched.BatchedSimulator` of ``trial.experiments``
-    worlds to reuse (see :func:`torchdoor.learn.run`), or ``None`` for one of its own."""
+    ``simulator``: a :class:`torchdoor.sim.batched.SharedSimulator` whose workers to use (see
+    :func:`torchdoor.learn.run`), or ``None`` for workers of its own."""
     import socket
 
     from torchdoor.learn import run
@@ -204,14 +204,6 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
         simulator=simulator,
     )
     return {"summary": res.summary, "node": socket.gethostname()}
-
-
-def _setup(trial: Trial) -> Any:  # -> torchdoor.sim.batched.SimSetup
-    from torchdoor.sim.batched import SimSetup
-    from torchdoor.sim.task import load_task
-
-    c = trial.load_config()
-    return SimSetup(load_task(trial.task), c.physics, c.rollout, c.controller, c.policy)
 
 
 def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
@@ -281,7 +273,7 @@ def execute(
         try:
             for t in todo:
                 try:
-                    got = run_trial(t, workers, str(out), shared.get(_setup(t), t.experiments))
+                    got = run_trial(t, workers, str(out), shared)
                     results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
                 except (KeyboardInterrupt, ConfigError):
                     raise

@@ -431,7 +431,8 @@ class SharedSimulator:
         self.sim: BatchedSimulator | None = None
 
     def get(self, setup: SimSetup, n_worlds: int) -> BatchedSimulator:
-        """A simulator of ``n_worlds`` worlds; :func:`torchdoor.learn.run` loads its setup."""
+        """A simulator of ``n_worlds`` worlds: the open one, or a new one built for ``setup``
+        (the caller loads ``setup`` into an open one: :meth:`BatchedSimulator.load`)."""
         if self.sim is None or self.sim.n_worlds != n_worlds:
             self.close()
             self.sim = BatchedSimulator(setup, n_worlds, n_workers=self.n_workers)
