@@ -414,7 +414,15 @@ def _straight_pose(k: int, p0, u, v, axis, omega, q0):
 
 def test_outer_loop_observe_straight_motion() -> None:
     """Constant 0.1 m/s along u and 0.3 rad/s about a: speeds, directions, wrench and flags."""
-    cfg = _cfg(kp=50.0, v_d=0.2, ko=50.0, omega_d=0.5, max_torque=20.0, torques=True)
+    cfg = _cfg(
+        kp=50.0,
+        v_d=0.2,
+        ko=50.0,
+        omega_d=0.5,
+        max_torque=20.0,
+        torques=True,
+        force_on_translation=False,
+    )
     u = _unit(torch.tensor([[0.3, -0.4, 0.5]], dtype=F64))
     a = _unit(torch.tensor([[-0.1, 0.7, 0.2]], dtype=F64))
     p0 = torch.tensor([[0.5, -0.2, 0.6]], dtype=F64)
@@ -495,6 +503,43 @@ def test_integral_term_follows_translation_where_torques_act() -> None:
     for k, out in enumerate(outs):
         integral = ki * (0.2 - 0.1) * DT_OUTER * max(k - 1, 0)
         torch.testing.assert_close(out["integral"][:, :3], integral * u)
+
+
+@pytest.mark.parametrize("force_on_translation", [True, False])
+def test_force_law_follows_translation_where_torques_act(force_on_translation: bool) -> None:
+    """A knob turned in place (0.6 rad/s about a, the tool creeping 2 mm/s along u): with
+    ``force_on_translation`` the controller's force is zero while its torque (11) turns the
+    knob; without it (6) pushes kp v_d along the direction of the creep. Translating at 0.1 m/s
+    the force is (6)'s, 5 N along u, from the step the translation counts as moving (n_on = 2)."""
+    cfg = _cfg(
+        kp=50.0,
+        v_d=0.2,
+        ko=0.5,
+        omega_d=1.0,
+        ki=0.0,
+        torques=True,
+        gamma_on=0.1,
+        power_gate=False,
+        force_on_translation=force_on_translation,
+    )
+    u = _unit(torch.tensor([[0.3, -0.4, 0.5]], dtype=F64))
+    a = torch.tensor([[0.0, 0.0, 1.0]], dtype=F64)
+    p0, q0 = torch.zeros(1, 3, dtype=F64), quat.identity(1, dtype=F64)
+    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
+    turning = [loop.observe(*_straight_pose(k, p0, u, 0.002, a, 0.6, q0)) for k in range(8)]
+    assert bool(turning[-1]["moving"])
+    for out in turning[2:]:
+        torch.testing.assert_close(out["wrench"][:, 3:], 0.5 * (1.0 - 0.6) * a)  # (11)
+        force = out["wrench"][:, :3]
+        if force_on_translation:
+            assert float(force.abs().max()) == 0.0
+        else:
+            torch.testing.assert_close(force, 50.0 * (0.2 - 0.002) * u)
+    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
+    outs = [loop.observe(*_straight_pose(k, p0, u, 0.1, a, 0.0, q0)) for k in range(5)]
+    assert [bool(o["moving"]) for o in outs] == [False, False, True, True, True]
+    for out in outs[2:]:
+        torch.testing.assert_close(out["wrench"][:, :3], 50.0 * 0.1 * u)
 
 
 def test_outer_loop_power_gate() -> None:

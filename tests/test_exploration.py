@@ -156,6 +156,21 @@ def test_yield_to_motion_drops_only_the_push_against_a_driven_motion() -> None:
     torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))
 
 
+def test_the_force_yields_only_to_a_translation() -> None:
+    """controller.force_on_translation: a motion that is a rotation alone (a knob turned in
+    place: ``moving`` but not ``translating``) leaves the policy's force as it is."""
+    agent, obs = _agent_and_obs(True)
+    obs["translating"] = torch.tensor([False])
+    wrench, _, used = agent.act(0.0, obs, 0.05)
+    assert bool(used[0])
+    torch.testing.assert_close(agent.policy_wrench[0, :3], torch.tensor([-6.0, 2.0, 1.0]))
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))
+    obs["translating"] = torch.tensor([True])
+    agent, _ = _agent_and_obs(True)
+    agent.act(0.0, obs, 0.05)
+    torch.testing.assert_close(agent.policy_wrench[0, :3], torch.tensor([0.0, 2.0, 1.0]))
+
+
 @pytest.mark.parametrize("greedy, moving", [(True, True), (False, False)])
 def test_yield_to_motion_leaves_greedy_and_still_roll_outs_alone(
     greedy: bool, moving: bool

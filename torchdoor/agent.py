@@ -249,14 +249,16 @@ class Agent:
         )
 
     def _yield(self, wrench: Tensor, obs: dict[str, Tensor], moving: Tensor) -> Tensor:
-        """``wrench`` (K, 6) without its component against the motion where ``moving`` (K, 1)."""
-        parts = [(slice(0, 3), obs["direction"])]
+        """``wrench`` (K, 6) without its component against the motion where ``moving`` (K, 1):
+        the force against the translation where ``obs["translating"]``, the torque against the
+        rotation where ``moving``."""
+        parts = [(slice(0, 3), obs["direction"], obs.get("translating", moving[:, 0])[:, None])]
         if self.D == 6:
-            parts.append((slice(3, 6), obs["ang_direction"]))
+            parts.append((slice(3, 6), obs["ang_direction"], moving))
         out = wrench.clone()
-        for sl, d in parts:
+        for sl, d, gate in parts:
             along = (wrench[:, sl] * d).sum(-1, keepdim=True)  # d is unit (or zero)
-            against = moving & (along < 0)
+            against = gate & (along < 0)
             out[:, sl] = wrench[:, sl] - torch.where(against, along, torch.zeros_like(along)) * d
         return out
 

@@ -65,6 +65,17 @@ class ControllerConfig:
             alone): a knob turned in place is a motion with no translational speed, whose
             full speed error would otherwise wind the push up to ``max_force`` against the
             still-latched mechanism.
+        force_on_translation: where the controller applies torques (``torques``), its force
+            (6) acts only while the tool itself translates (the moving test on ``speed`` alone,
+            as for ``ki``); the torque (11) follows the combined test. A knob turned in place
+            moves the tool by fractions of a millimetre, and (6) pushed ``kp v_d`` = 10 N along
+            the direction filtered from that parasitic motion: traced on drawer knob seed 3,
+            experiment 18, +10 N *into* the drawer front in every exploration after the first
+            opening, which cancelled the pull that opens the unlatched drawer (the knob at its
+            stop, the drawer at 0.000 m in 14 of 15 roll-outs). ``False``: (6) acts whenever
+            the combined test says "moving". The policy's force yields to the motion
+            (``PolicyConfig.yield_to_motion``) under the same test. Force-only controllers are
+            unaffected.
     """
 
     kp: float = 50.0
@@ -86,6 +97,7 @@ class ControllerConfig:
     torques: bool = False
     power_gate: bool = True
     ki: float = 150.0
+    force_on_translation: bool = True
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -245,7 +257,9 @@ class OuterLoop:
         ``applied`` (B, 6) is the wrench applied during the last outer step (for the power gate).
 
         Keys: ``lin_vel`` (B,3) m/s and ``ang_vel`` (B,3) rad/s (finite differences over ``dt``,
-        (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``wrench`` (B,6) the
+        (8)), ``speed``, ``ang_speed`` (B,), ``moving`` (B,) bool, ``translating`` (B,) bool
+        (the moving test the force follows: ``moving`` itself, or with ``torques`` and
+        ``force_on_translation`` the test on the tool's own translation), ``wrench`` (B,6) the
         controller's [F; M] from (6) and (11) (M = 0 unless ``cfg.torques``), ``direction`` and
         ``ang_direction`` (B,3) the filtered unit directions of (5) and (10) (zero before any
         motion), ``integral`` (B,6) the share of ``wrench`` from the integral term (``ki``;
@@ -269,15 +283,19 @@ class OuterLoop:
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
+        translating = moving
+        if self.translating is not None:
+            lin_driven = None if driven is None else (applied[:, :3] * lin_vel).sum(-1) > 0
+            translating = moving & self.translating.update(speed, lin_driven)
         integral = torch.zeros_like(force)
         if cfg.ki > 0:
-            grows = moving
-            if self.translating is not None:
-                lin_driven = None if driven is None else (applied[:, :3] * lin_vel).sum(-1) > 0
-                grows = moving & self.translating.update(speed, lin_driven)
-            total = clip_norm(force + self._integral_push(speed, grows), cfg.max_force)
+            total = clip_norm(force + self._integral_push(speed, translating), cfg.max_force)
             integral = total - force
             force = total
+        lin_moving = moving
+        if cfg.torques and cfg.force_on_translation:
+            lin_moving = translating
+            force = torch.where(translating.unsqueeze(-1), force, torch.zeros_like(force))
         if cfg.torques:
             torque = niemeyer_slotine(self.d_o, ang_speed, cfg.ko, cfg.omega_d, cfg.max_torque)
         else:
@@ -288,6 +306,7 @@ class OuterLoop:
             "speed": speed,
             "ang_speed": ang_speed,
             "moving": moving,
+            "translating": lin_moving,
             "wrench": torch.cat([force, torque], dim=-1),
             "direction": self.d_p,
             "ang_direction": self.d_o,
