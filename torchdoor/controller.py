@@ -76,6 +76,16 @@ class ControllerConfig:
             the combined test says "moving". The policy's force yields to the motion
             (``PolicyConfig.yield_to_motion``) under the same test. Force-only controllers are
             unaffected.
+        reversal_stops: a motion that turns back against its own filtered direction (a
+            displacement with a negative component along ``d`` of (5)) ends the moving test at
+            once, which then starts over (``n_on`` driven steps), instead of staying "moving"
+            for the ``n_off`` hold while (5) turns ``d`` toward the new motion and (6) pushes
+            along it. Traced on the cabinet door (seed 10, experiment 3, the one miss of seeds
+            10-11): in exploring roll-outs whose lift of the lever sprang back, the controller
+            was on and pushed down along the lever's return by 12-20 N (the policy's share
+            -1.4 to +0.6 N), and in none of its 20 exploring roll-outs did the door open. A
+            candidate, off by default: measured on the cabinet door at seeds 0-4 and 10 and
+            the other four tasks at seed 0 only (README, *departures*).
     """
 
     kp: float = 50.0
@@ -98,6 +108,7 @@ class ControllerConfig:
     power_gate: bool = True
     ki: float = 150.0
     force_on_translation: bool = True
+    reversal_stops: bool = False
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -197,6 +208,13 @@ class MovingDetector:
         )
         return self.moving
 
+    def stop(self, mask: Tensor) -> Tensor:
+        """End the motion where ``mask`` (B,) bool: not moving, and ``n_on`` fast samples
+        needed again. Returns the moving flags (B,)."""
+        self.moving = self.moving & ~mask
+        self._above = torch.where(mask, torch.zeros_like(self._above), self._above)
+        return self.moving
+
 
 def posture_torque(
     q: Tensor, qd: Tensor, q_pref: Tensor, stiffness: float, damping: float
@@ -274,6 +292,7 @@ class OuterLoop:
         speed = lin_vel.norm(dim=-1)
         ang_speed = ang_vel.norm(dim=-1)
         cfg = self.cfg
+        reverses = (delta * self.d_p).sum(-1) < 0  # against the direction before this step
         self.d_p = update_direction(self.d_p, delta, cfg.lam)
         self.d_o = update_direction(self.d_o, ang_vel * self.dt, cfg.lam_o)
         driven = None
@@ -282,6 +301,8 @@ class OuterLoop:
             driven = power > 0
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
+        if cfg.reversal_stops:
+            moving = self.detector.stop(reverses)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         translating = moving
         if self.translating is not None:
