@@ -84,8 +84,8 @@ class ControllerConfig:
             10-11): in exploring roll-outs whose lift of the lever sprang back, the controller
             was on and pushed down along the lever's return by 12-20 N (the policy's share
             -1.4 to +0.6 N), and in none of its 20 exploring roll-outs did the door open. A
-            candidate, off by default: measured on the cabinet door at seeds 0-4 and 10 and
-            the other four tasks at seed 0 only (README, *departures*).
+            candidate, off by default: measured on the five tasks at seeds 0-9 and the cabinet
+            door at seed 10, mixed on seeds 5-9 (README, *departures*).
     """
 
     kp: float = 50.0
