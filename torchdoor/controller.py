@@ -72,10 +72,10 @@ class ControllerConfig:
             the direction filtered from that parasitic motion: traced on drawer knob seed 3,
             experiment 18, +10 N *into* the drawer front in every exploration after the first
             opening, which cancelled the pull that opens the unlatched drawer (the knob at its
-            stop, the drawer at 0.000 m in 14 of 15 roll-outs). ``False``: (6) acts whenever
-            the combined test says "moving". The policy's force yields to the motion
-            (``PolicyConfig.yield_to_motion``) under the same test. Force-only controllers are
-            unaffected.
+            stop in 14 of 15 roll-outs, the drawer at most 0.034 of 0.15 m in 14). ``False``:
+            (6) acts whenever the combined test says "moving". The policy's force yields to
+            the motion (``PolicyConfig.yield_to_motion``) under the same test. Force-only
+            controllers are unaffected.
         reversal_stops: a motion that turns back against its own filtered direction (a
             displacement with a negative component along ``d`` of (5)) ends the moving test at
             once, which then starts over (``n_on`` driven steps), instead of staying "moving"
@@ -292,7 +292,8 @@ class OuterLoop:
         speed = lin_vel.norm(dim=-1)
         ang_speed = ang_vel.norm(dim=-1)
         cfg = self.cfg
-        reverses = (delta * self.d_p).sum(-1) < 0  # against the direction before this step
+        # a displacement against the direction before this step (only where it is used)
+        reverses = (delta * self.d_p).sum(-1) < 0 if cfg.reversal_stops else None
         self.d_p = update_direction(self.d_p, delta, cfg.lam)
         self.d_o = update_direction(self.d_o, ang_vel * self.dt, cfg.lam_o)
         driven = None
@@ -301,7 +302,7 @@ class OuterLoop:
             driven = power > 0
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
-        if cfg.reversal_stops:
+        if reverses is not None:
             moving = self.detector.stop(reverses)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         translating = moving
