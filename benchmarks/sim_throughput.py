@@ -1,7 +1,7 @@
 """Simulation throughput: bare PyBullet stepping against the full closed loop, 1 and 2 processes.
 
 For each number of processes P and worlds per process K this measures world-steps per second
-(one world-step = one 2 ms ``stepSimulation`` of one world) of
+(one world-step = one ``rollout.dt`` ``stepSimulation`` of one world, 2 ms by default) of
 
 (a) **bare**: ``stepSimulation`` of the same worlds as the workers build (LWR4 + mechanism +
     grasp constraint, gravity on; no controller, no torques, no state reads), K separate DIRECT
@@ -188,6 +188,8 @@ def main() -> None:
         profile(args.task, args.profile, args.seconds, args.top)
         return
 
+    from torchdoor.interface import RolloutConfig
+
     t_start = time.perf_counter()
     load0 = os.getloadavg()[0]
     spin = {p: cpu_scaling(p) for p in args.procs if p > 1}
@@ -195,7 +197,8 @@ def main() -> None:
     base = results.get(1)
     print(
         f"\nSimulation throughput, task `{args.task}`, {args.seconds:g} s simulated per "
-        f"measurement, {os.cpu_count()} CPUs (world-steps/s, 1 step = 2 ms)\n"
+        f"measurement, {os.cpu_count()} CPUs (world-steps/s, 1 step = "
+        f"{1000 * RolloutConfig().dt:g} ms)\n"
     )
     print("| processes | K | bare steps/s | closed-loop steps/s | ratio (b)/(a) | scaling of (b) |")
     print("|---:|---:|---:|---:|---:|---:|")

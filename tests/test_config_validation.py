@@ -719,7 +719,7 @@ def _valid_learn(draw: st.DrawFn) -> dict[str, Any]:
     d["policy"]["n_kernels"] = draw(st.integers(2, 40))
     d["policy"]["max_phase_lag"] = draw(st.one_of(st.just(0.0), st.floats(1.0, 10.0)))
     r = d["rollout"]
-    r["dt"] = draw(st.sampled_from([0.001, 0.002, 0.005]))
+    r["dt"] = draw(st.sampled_from([0.001, 0.002]))  # longer: the 2.0 wrist guard chatters
     r["outer_dt"] = r["dt"] * draw(st.integers(1, 50))
     r["learn_dt"] = r["outer_dt"] * draw(st.integers(1, 4))
     r["episode_length"] = r["learn_dt"] * draw(st.integers(1, 100))
@@ -758,3 +758,33 @@ def test_a_guard_on_the_bare_flange_is_refused() -> None:
         ]
     )
     assert cfg.rollout.speed_guard_damping[6] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("dt", "guard", "ok"),
+    [(0.002, 2.0, True), (0.0025, 1.5, True), (0.0025, 2.0, False), (0.005, 1.0, False)],
+)
+def test_the_last_joints_damping_bound_follows_dt(dt: float, guard: float, ok: bool) -> None:
+    """The speed guard of the armature-loaded last joint is a switched explicit damping: it
+    settles only while guard + D (0.5 N m s/rad in torque tasks) stays below
+    I / dt = (8.8e-5 + 0.005) / dt: 2.54 at 2 ms (the shipped 2.0 + 0.5 passes), 2.04 at 2.5 ms
+    (1.5 + 0.5, the measured candidate, passes; 2.0 + 0.5 chattered and is refused), 1.02 at
+    5 ms. The refusal names the
+    setting and the bound; the bare flange's stability bound 2 I / dt follows ``dt`` too
+    (0.088 at 2 ms, 0.07 at 2.5 ms: 0.09 is refused at every dt here)."""
+    from torchdoor.learner import load_config
+
+    g = f"rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,{guard}]"
+    if ok:
+        assert load_config(overrides=[f"rollout.dt={dt}", g]).rollout.dt == dt
+    else:
+        with pytest.raises(ConfigError, match=r"speed_guard_damping.*chatters.*I / dt = "):
+            load_config(overrides=[f"rollout.dt={dt}", g])
+    with pytest.raises(ConfigError, match=r"bare flange is stable only below 2 I / dt"):
+        load_config(
+            overrides=[
+                f"rollout.dt={dt}",
+                "physics.wrist_armature_everywhere=false",
+                "rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,0.09]",
+            ]
+        )

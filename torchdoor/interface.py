@@ -25,6 +25,7 @@ from torch import Tensor
 from torchdoor.agent import RolloutPlan
 from torchdoor.config import require
 
+FLANGE_INERTIA = 8.8e-5  # kg m^2: the URDF's last link (a 0.11 kg flange) about its axis
 FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
 FAULT_NAMES = {
     FAULT_NONE: "none",
@@ -41,7 +42,9 @@ class RolloutConfig:
 
     Attributes:
         episode_length: maximum roll-out duration (s).
-        dt: inner loop / simulation step (s); paper: 0.002.
+        dt: inner loop / simulation step (s); paper: 0.002. The last joint's speed guard
+            bounds it (see ``speed_guard_damping``): 0.0025 with 1.5 there is the measured
+            faster candidate (README: departures).
         outer_dt: outer loop period (s); paper: 0.05.
         learn_dt: learning-signal period (s); paper: 0.1.
         joint_damping: inner-loop damping D per joint (N m s/rad).
@@ -57,11 +60,14 @@ class RolloutConfig:
             meets a resistance that grows with the excess instead of a velocity fault.
         speed_guard_damping: the guard's damping per joint (N m s/rad): 5 x ``joint_damping``
             on joints 1-6 and 2.0 on the last joint, which carries
-            ``PhysicsSettings.wrist_armature`` (``wrist_armature_everywhere``): up to
-            ~5 N m s/rad is stable there, and 2.0 removes the room door's velocity faults. The
-            bare flange (``wrist_armature_everywhere: false``) makes explicit damping at ``dt``
-            stable only below ~0.09 N m s/rad (2 I / dt with its 8.8e-5 kg m^2): then the last
-            value must be at most 0.09 (0: unguarded, the previous default). A free wrist
+            ``PhysicsSettings.wrist_armature`` (``wrist_armature_everywhere``): 2.0 removes the
+            room door's velocity faults. The guard is an explicit, switched damping: it settles
+            only while the last joint's total damping (guard + D, up to 0.5 in torque tasks)
+            stays below I / dt (2.54 N m s/rad at 2 ms, 2.04 at 2.5 ms; at 2.5 ms 2.0 chattered
+            between 0.69 and 0.83 of the limit), and a value past it is refused. The bare
+            flange (``wrist_armature_everywhere: false``) makes explicit damping stable only
+            below 2 I / dt with its 8.8e-5 kg m^2 (0.088 N m s/rad at 2 ms): then the last
+            value must stay below that (0: unguarded, the previous default). A free wrist
             joint 6 driven by 2 N m settles at 0.93 of its limit with 1.5 and oscillates with
             6; the armature-loaded last joint driven by 0.5 N m settles at 0.76 of its limit
             with 2.0.
@@ -200,13 +206,13 @@ class PhysicsSettings:
         wrist_armature: reflected motor inertia (kg m^2) added to the last joint about its axis
             in worlds of tasks that learn torques (``learn_torques``), and in every world with
             ``wrist_armature_everywhere``. The URDF's last link is a 0.11 kg flange
-            (8.8e-5 kg m^2 about its axis): with it, any inner-loop damping above
-            ~0.08 N m s/rad is unstable at 2 ms, and 0.3 N m spins the wrist to its speed limit
-            within milliseconds (a lever pushed hard by the exploration noise spun it through
-            the grasp: the room door's velocity faults). A real LWR4 wrist carries a geared
+            (8.8e-5 kg m^2 about its axis): with it, inner-loop damping above 2 I / dt
+            (0.088 N m s/rad at 2 ms) is unstable, and 0.3 N m spins the wrist to its speed
+            limit within milliseconds (a lever pushed hard by the exploration noise spun it
+            through the grasp: the room door's velocity faults). A real LWR4 wrist carries a geared
             motor whose reflected inertia is orders of magnitude larger; 0.005 kg m^2 is a
             conservative share of it, and with it the wrist can be damped (up to
-            2 I / dt ~ 5 N m s/rad) like the other joints.
+            2 I / dt ~ 5 N m s/rad at 2 ms) like the other joints.
         wrist_armature_everywhere: the armature in force-only tasks too (the default); with the
             last joint's speed guard (``rollout.speed_guard_damping`` 2.0 on joint 7) the room
             door's velocity faults go to 0 (README: the fault-free wrist). Off: force-only tasks
@@ -232,6 +238,7 @@ __all__ = [
     "FAULT_NONE",
     "FAULT_NONFINITE",
     "FAULT_VELOCITY",
+    "FLANGE_INERTIA",
     "PhysicsSettings",
     "RolloutConfig",
     "RolloutPlan",

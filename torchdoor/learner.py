@@ -23,7 +23,13 @@ from torchdoor.agent import PolicyConfig, RolloutPlan
 from torchdoor.config import apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
 from torchdoor.costs import CostConfig, rollout_costs
-from torchdoor.interface import FAULT_NONE, PhysicsSettings, RolloutConfig, RolloutResult
+from torchdoor.interface import (
+    FAULT_NONE,
+    FLANGE_INERTIA,
+    PhysicsSettings,
+    RolloutConfig,
+    RolloutResult,
+)
 from torchdoor.paths import CONFIGS_DIR
 from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule, episodic_weights
 
@@ -154,13 +160,27 @@ class Config:
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
 
     def __post_init__(self) -> None:
-        # a guard on the bare flange (no armature) is explicit damping past its stability bound
+        # explicit damping of the bare flange (force-only tasks without the armature) is stable
+        # at dt only below 2 I / dt
+        rc, ph = self.rollout, self.physics
+        guard = rc.speed_guard_damping[6]
+        bare = 2 * FLANGE_INERTIA / rc.dt
         require(
-            self.physics.wrist_armature_everywhere or self.rollout.speed_guard_damping[6] <= 0.09,
+            ph.wrist_armature_everywhere or guard < bare,
             "rollout.speed_guard_damping",
-            f"{self.rollout.speed_guard_damping[6]} N m s/rad on the last joint needs "
-            "physics.wrist_armature_everywhere: true (the bare flange is stable only below "
-            "0.09); set its last value to 0 to keep the URDF's wrist",
+            f"{guard} N m s/rad on the last joint needs physics.wrist_armature_everywhere: true "
+            f"(the bare flange is stable only below 2 I / dt = {bare:.3g} at dt = {rc.dt} s); "
+            "set its last value to 0 to keep the URDF's wrist",
+        )
+        # the speed guard is a switched explicit damping: it settles without chattering only
+        # while the armature-loaded last joint's total damping stays below I / dt
+        loaded = (FLANGE_INERTIA + ph.wrist_armature) / rc.dt
+        d_max = guard + max(rc.joint_damping[6], rc.torque_joint_damping[6])
+        require(
+            d_max < loaded,
+            "rollout.speed_guard_damping",
+            f"{d_max:.3g} N m s/rad on the last joint (its speed guard + D) chatters at "
+            f"rollout.dt = {rc.dt} s: the guard settles only below I / dt = {loaded:.3g}",
         )
 
 
