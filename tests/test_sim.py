@@ -247,6 +247,43 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(
     np.testing.assert_allclose(runs["on"][-100:], steady, rtol=0.01)
 
 
+def test_speed_guard_of_a_world_ignores_a_non_finite_neighbour(
+    world: World, task: TaskSpec
+) -> None:
+    """Worlds stepped together are guarded row by row: a world whose state went NaN (a failed
+    roll-out still being stepped with the batch) neither hides a healthy world's excess speed
+    from the guard nor changes its trajectory — bit for bit the same as stepping it alone."""
+    cfg = RolloutConfig()
+    damping = np.asarray(cfg.joint_damping, dtype=float)
+    guard = (0.7 * world.robot.velocity_limits, np.asarray(cfg.speed_guard_damping, dtype=float))
+    joint, sign = 5, (1.0 if world.q_grasp[5] <= 0 else -1.0)
+    tau_c = np.zeros((2, 7))
+    tau_c[0, joint] = sign * 2.0  # past the guard's onset within 0.1 s
+    bias, gain = inner_loop_law(tau_c, damping)
+    broken = World(task)
+    traces = []
+    try:
+        for worlds in ([world], [world, broken]):
+            if world.constraint is not None:  # the free arm: nothing holds the wrist back
+                pb.removeConstraint(world.constraint, physicsClientId=world.client)
+                world.constraint = None
+            world.robot.reset(world.q_grasp)
+            broken.robot.reset(broken.q_grasp)
+            for j in broken.robot.joints:  # a non-finite state, as a diverged world has
+                pb.resetJointState(broken.robot.body, j, math.nan, math.nan, broken.client)
+            trace = []
+            for _ in range(100):
+                q, qd = step_worlds(worlds, 1, bias[: len(worlds)], gain[: len(worlds)], guard)
+                trace.append(np.concatenate([q[0], qd[0]]))
+            traces.append(np.array(trace))
+    finally:
+        broken.close()
+        world.reset()
+    assert np.isnan(qd[1]).all()  # the neighbour really was non-finite
+    assert np.abs(traces[0][:, 7 + joint]).max() > guard[0][joint]  # the guard had work to do
+    np.testing.assert_array_equal(traces[1], traces[0])
+
+
 def test_gravity_compensation_free_arm_default_damping(world: World) -> None:
     damping = np.asarray(RolloutConfig().joint_damping)
     assert _hold(world, world.q_grasp, damping, attach=False) < 1e-6

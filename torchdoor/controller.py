@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import torch
 from torch import Tensor
+from torch.linalg import vector_norm  # Tensor.norm's kernel without its Python wrapper
 
 from torchdoor import quaternion as quat
 from torchdoor.config import require
@@ -140,9 +141,9 @@ def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
     proj = delta - d * (d * delta).sum(-1, keepdim=True)
     # explicit Euler of (5) overshoots once lam |delta| > 1 and diverges past 2: limit the gain
     # to 1 / |delta| (at most a turn onto the displacement); unchanged for lam |delta| <= 1
-    gain = (1.0 / delta.norm(dim=-1, keepdim=True).clamp_min(1e-12)).clamp(max=lam)
+    gain = (1.0 / vector_norm(delta, dim=-1, keepdim=True).clamp_min(1e-12)).clamp(max=lam)
     new = d + gain * proj
-    norm = new.norm(dim=-1, keepdim=True)
+    norm = vector_norm(new, dim=-1, keepdim=True)
     return torch.where(norm > 1e-12, new / norm.clamp_min(1e-12), d)
 
 
@@ -169,7 +170,7 @@ def niemeyer_slotine(d: Tensor, speed: Tensor, gain: float, desired: float, cap:
 
 def clip_norm(x: Tensor, cap: float) -> Tensor:
     """Scale rows of ``x`` (..., n) whose norm exceeds ``cap`` back to ``cap``."""
-    n = x.norm(dim=-1, keepdim=True)
+    n = vector_norm(x, dim=-1, keepdim=True)
     return x * (cap / n.clamp_min(cap))
 
 
@@ -289,8 +290,8 @@ class OuterLoop:
         lin_vel = delta / self.dt
         ang_vel = quat.angular_velocity(q_wxyz, self.prev_quat, self.dt)
         self.prev_pos, self.prev_quat = pos.clone(), q_wxyz.clone()
-        speed = lin_vel.norm(dim=-1)
-        ang_speed = ang_vel.norm(dim=-1)
+        speed = vector_norm(lin_vel, dim=-1)
+        ang_speed = vector_norm(ang_vel, dim=-1)
         cfg = self.cfg
         # a displacement against the direction before this step (only where it is used)
         reverses = (delta * self.d_p).sum(-1) < 0 if cfg.reversal_stops else None

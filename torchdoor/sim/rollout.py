@@ -49,6 +49,11 @@ def safe_torque(damping: np.ndarray, velocity_limits: np.ndarray) -> float:
     return float(SAFE_SPEED_FRACTION * np.min(np.asarray(damping) * np.asarray(velocity_limits)))
 
 
+def _finite_or_zero(x: np.ndarray) -> np.ndarray:
+    """``x`` with every NaN and infinity replaced by 0 (``np.nan_to_num`` to 0, in two ufuncs)."""
+    return np.where(np.isfinite(x), x, 0.0)
+
+
 def run_rollouts(
     worlds: list[World],
     kin: ArmKinematics,
@@ -182,16 +187,11 @@ def run_rollouts(
             grasp_err[idx] = np.fmax(grasp_err[idx], errs)
             finite = np.isfinite(qi).all(1) & np.isfinite(qdi).all(1) & np.isfinite(opening)
             with np.errstate(invalid="ignore"):
-                code = np.select(
-                    [
-                        ~finite,
-                        (np.abs(qdi) > vel_lim).any(1),
-                        ((qi < lower) | (qi > upper)).any(1),
-                        errs > rollout.max_grasp_error,
-                    ],
-                    [FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP],
-                    FAULT_NONE,
-                )
+                # the first fault that applies, in this order (np.select's rule, in four ufuncs)
+                code = np.where(errs > rollout.max_grasp_error, FAULT_GRASP, FAULT_NONE)
+                code = np.where(((qi < lower) | (qi > upper)).any(1), FAULT_JOINT_LIMIT, code)
+                code = np.where((np.abs(qdi) > vel_lim).any(1), FAULT_VELOCITY, code)
+                code = np.where(finite, code, FAULT_NONFINITE)
                 opened = (code == FAULT_NONE) & (opening >= task.target)
             k = step // opl
             write = np.ones(len(idx), bool) if last_of_interval else (code != FAULT_NONE) | opened
@@ -206,12 +206,8 @@ def run_rollouts(
                 rec["phase_mean"][rows, k] = mean[:, 15]
                 rec["distance"][rows, k] = agent.nu[rows].numpy()
                 rec["phase"][rows, k] = s_a[rows].numpy()
-                rec["opening"][rows, k] = np.nan_to_num(
-                    opening[write], nan=0.0, posinf=0.0, neginf=0.0
-                )
-                rec["handle"][rows, k] = np.nan_to_num(
-                    handle[write], nan=0.0, posinf=0.0, neginf=0.0
-                )
+                rec["opening"][rows, k] = _finite_or_zero(opening[write])
+                rec["handle"][rows, k] = _finite_or_zero(handle[write])
                 rec["latched"][rows, k] = [worlds[i].mechanism.latched for i in rows]
                 rec["tool_pos"][rows, k] = np.nan_to_num(tool[write])
             ended = idx[(code != FAULT_NONE) | opened]

@@ -385,24 +385,28 @@ def step_worlds(
     arms = [(w.robot.body, w.robot.joints, w.client) for w in worlds]
     steps = [w.step_torque for w in worlds]  # bound once: one attribute lookup per world per call
     get_states, inverse_dynamics = pb.getJointStates, pb.calculateInverseDynamics
-    x = np.empty((len(worlds), 14))
+    x = np.empty((len(worlds), 21))
     for _ in range(n_steps):
-        rows, grav = [], []
+        rows = []
         for body, joints, client in arms:
             # one C-level transpose of the 7 joint-state tuples: positions, velocities, ...
             q, qd, _, _ = zip(*get_states(body, joints, client), strict=True)
-            grav.append(inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
-            rows.append(q + qd)
+            # [q; qdot; g(q)] in one row: one array conversion per step for all three
+            rows.append(q + qd + inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
         x = np.array(rows)
-        tau = bias + (gain * x[:, None, :]).sum(-1) + grav
+        tau = bias + (gain * x[:, None, :14]).sum(-1) + x[:, 14:]
         if guard is not None:
-            qd = x[:, 7:]
-            tau = tau - guard[1] * np.sign(qd) * maximum(np.abs(qd) - guard[0], 0.0)
+            qd = x[:, 7:14]
+            excess = np.abs(qd) - guard[0]
+            # mostly no joint is past its onset: skip four array ops (fmax: a NaN row of a
+            # failed world does not hide a healthy world's excess)
+            if np.fmax.reduce(excess, axis=None) > 0:
+                tau = tau - guard[1] * np.sign(qd) * maximum(excess, 0.0)
         # the clip as two ufuncs: bit-identical to np.clip, without its Python-level wrapper
         tau = minimum(maximum(tau, lo), limit)
         for step, t in zip(steps, tau.tolist(), strict=True):
             step(t)
-    return x[:, :7], x[:, 7:]
+    return x[:, :7], x[:, 7:14]
 
 
 __all__ = [
