@@ -281,39 +281,37 @@ class Agent:
         K = learned.shape[0]
         wrench = torch.zeros(K, 6)
         wrench[:, : self.D] = learned
+        if self.plan.greedy or not self.cfg.explore_with_controller:  # the policy alone
+            self.policy_wrench = self._capped(wrench)
+            return self.policy_wrench, s_a, torch.zeros(K, dtype=torch.bool)
+        use_ctrl = obs["moving"]
+        moving = use_ctrl.unsqueeze(-1)
+        if self.cfg.yield_to_motion:
+            wrench = self._yield(wrench, obs, moving)
         self.policy_wrench = self._capped(wrench)
-        use_ctrl = torch.zeros(K, dtype=torch.bool)
-        if not self.plan.greedy and self.cfg.explore_with_controller:
-            use_ctrl = obs["moving"]
-            moving = use_ctrl.unsqueeze(-1)
-            if self.cfg.yield_to_motion:
-                wrench = self._yield(wrench, obs, moving)
-                self.policy_wrench = self._capped(wrench)
-            ctrl = obs["wrench"]
-            # a motion only leaves its push behind if it really went somewhere
-            self.travel = torch.where(
-                use_ctrl, self.travel + obs["speed"] * dt, torch.zeros_like(self.travel)
-            )
-            went = self.prev_travel >= self.cfg.hold_min_travel
-            self.prev_travel = self.travel
-            stopped = (self.prev_moving & ~use_ctrl & went).unsqueeze(-1)
-            left = self.last_ctrl
-            if self.face_normal is not None:
-                left = across(left, self.face_normal, self.cfg.hold_face == "no_push_in")
-            if self.cfg.hold == "last":
-                self.held = torch.where(stopped, left, self.held)
-            elif self.cfg.hold == "accumulate":
-                self.held = torch.where(
-                    stopped, clip_norm(self.held + left, self.max_force), self.held
-                )
-            # what a stopped motion leaves behind is the proportional push (6), not the
-            # integral term's catch-up (which grows while the motion slows against a stop)
-            self.last_ctrl = torch.where(moving, ctrl - obs["integral"], self.last_ctrl)
-            self.prev_moving = use_ctrl
-            if self.cfg.hold == "accumulate":
-                ctrl = ctrl + self.held
-            if self.cfg.blend == "add":
-                wrench = wrench + torch.where(moving, ctrl, self.held)
-            else:
-                wrench = torch.where(moving, ctrl, wrench + self.held)
+        ctrl = obs["wrench"]
+        # a motion only leaves its push behind if it really went somewhere
+        self.travel = torch.where(
+            use_ctrl, self.travel + obs["speed"] * dt, torch.zeros_like(self.travel)
+        )
+        went = self.prev_travel >= self.cfg.hold_min_travel
+        self.prev_travel = self.travel
+        stopped = (self.prev_moving & ~use_ctrl & went).unsqueeze(-1)
+        left = self.last_ctrl
+        if self.face_normal is not None:
+            left = across(left, self.face_normal, self.cfg.hold_face == "no_push_in")
+        if self.cfg.hold == "last":
+            self.held = torch.where(stopped, left, self.held)
+        elif self.cfg.hold == "accumulate":
+            self.held = torch.where(stopped, clip_norm(self.held + left, self.max_force), self.held)
+        # what a stopped motion leaves behind is the proportional push (6), not the
+        # integral term's catch-up (which grows while the motion slows against a stop)
+        self.last_ctrl = torch.where(moving, ctrl - obs["integral"], self.last_ctrl)
+        self.prev_moving = use_ctrl
+        if self.cfg.hold == "accumulate":
+            ctrl = ctrl + self.held
+        if self.cfg.blend == "add":
+            wrench = wrench + torch.where(moving, ctrl, self.held)
+        else:
+            wrench = torch.where(moving, ctrl, wrench + self.held)
         return self._capped(wrench), s_a, use_ctrl
