@@ -21,6 +21,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pybullet as pb
 import pytest
 import torch
@@ -29,7 +30,16 @@ from torchdoor import monitor
 from torchdoor.learn import run
 from torchdoor.learner import Config, Learner, LearnerConfig
 from torchdoor.sim.batched import BatchedSimulator, SimSetup
-from torchdoor.sim.rollout import FAULT_NONE, FAULT_NONFINITE, RolloutConfig, RolloutResult
+from torchdoor.sim.rollout import (
+    FAULT_GRASP,
+    FAULT_JOINT_LIMIT,
+    FAULT_NONE,
+    FAULT_NONFINITE,
+    FAULT_VELOCITY,
+    RolloutConfig,
+    RolloutResult,
+    fault_codes,
+)
 from torchdoor.sim.task import TaskSpec, load_task
 from torchdoor.sim.world import World
 
@@ -228,3 +238,30 @@ def test_world_recovers_after_nonfinite_state(task: TaskSpec) -> None:
         assert np.isfinite(w.robot.state()[0]).all()
     finally:
         w.close()
+
+
+def test_fault_codes_name_the_first_fault_in_order() -> None:
+    """One world per case (roll-outs and the gymnasium env share this test): a healthy world,
+    each fault alone, and worlds with several, where the earlier fault in the order non-finite,
+    speed, limit, grasp wins; a NaN anywhere is non-finite, whatever else is wrong."""
+    lower, upper, vel = -np.ones(7), np.ones(7), np.full(7, 2.0)
+    q, qd = np.zeros((8, 7)), np.zeros((8, 7))
+    opening, err = np.zeros(8), np.zeros(8)
+    qd[1, 3] = 2.5  # speed
+    q[2, 6] = 1.2  # limit
+    err[3] = 0.05  # grasp slip
+    q[4, 0], err[4] = -1.5, 0.05  # limit and slip: limit
+    qd[5, 2], q[5, 1] = -3.0, 1.5  # speed and limit: speed
+    opening[6], qd[6, 0] = math.nan, 9.0  # NaN opening and speed: non-finite
+    q[7, 5], err[7] = math.nan, math.nan  # NaN joint and slip: non-finite
+    codes = fault_codes(q, qd, opening, err, lower, upper, vel, 0.02)
+    assert codes.tolist() == [
+        FAULT_NONE,
+        FAULT_VELOCITY,
+        FAULT_JOINT_LIMIT,
+        FAULT_GRASP,
+        FAULT_JOINT_LIMIT,
+        FAULT_VELOCITY,
+        FAULT_NONFINITE,
+        FAULT_NONFINITE,
+    ]

@@ -59,14 +59,7 @@ import torch
 from torchdoor.controller import joint_torque
 from torchdoor.costs import CostConfig
 from torchdoor.kinematics import ArmKinematics, nullspace_projector
-from torchdoor.sim.rollout import (
-    FAULT_GRASP,
-    FAULT_JOINT_LIMIT,
-    FAULT_NONE,
-    FAULT_NONFINITE,
-    FAULT_VELOCITY,
-    safe_torque,
-)
+from torchdoor.sim.rollout import FAULT_NONE, fault_codes, safe_torque
 from torchdoor.sim.task import TaskSpec, load_task
 from torchdoor.sim.world import World
 
@@ -255,18 +248,19 @@ class DoorEnv(_EnvBase):
         }
 
     def _fault_code(self, opening: float) -> int:
+        """The roll-outs' fault test (:func:`torchdoor.sim.rollout.fault_codes`) on this world."""
         q, qd = self.world.robot.state()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and math.isfinite(opening)):
-            return FAULT_NONFINITE
-        if np.any(np.abs(qd) > self._vel_lim):
-            return FAULT_VELOCITY
-        if np.any(q < self._lower) or np.any(q > self._upper):
-            return FAULT_JOINT_LIMIT
-        err = self.world.grasp_error()
-        self._max_grasp_error = max(self._max_grasp_error, err)
-        if err > self.cfg.rollout.max_grasp_error:
-            return FAULT_GRASP
-        return FAULT_NONE
+        code = fault_codes(
+            q[None],
+            qd[None],
+            np.array([opening]),
+            np.array([self.world.grasp_error()]),
+            self._lower,
+            self._upper,
+            self._vel_lim,
+            self.cfg.rollout.max_grasp_error,
+        )
+        return int(code[0])
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(
@@ -286,7 +280,6 @@ class DoorEnv(_EnvBase):
         self._cost = 0.0
         self._success = False
         self._fault = FAULT_NONE
-        self._max_grasp_error = 0.0
         self._needs_reset = False
         self._state()
         opening, handle, _, _ = self.world.mechanism.joint_positions()

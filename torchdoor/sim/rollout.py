@@ -49,6 +49,34 @@ def safe_torque(damping: np.ndarray, velocity_limits: np.ndarray) -> float:
     return float(SAFE_SPEED_FRACTION * np.min(np.asarray(damping) * np.asarray(velocity_limits)))
 
 
+def fault_codes(
+    q: np.ndarray,
+    qd: np.ndarray,
+    opening: np.ndarray,
+    grasp_error: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    velocity_limit: np.ndarray,
+    max_grasp_error: float,
+) -> np.ndarray:
+    """Fault code (n,) of n worlds after a step: the first that applies, in the order
+    non-finite state, joint speed, joint limit, grasp slip (``FAULT_NONE`` if none).
+
+    Args:
+        q: joint positions (n, 7) rad; qd: joint speeds (n, 7) rad/s.
+        opening: mechanism opening (n,) rad or m (a NaN is a non-finite state).
+        grasp_error: tool-to-grip distance (n,) m.
+        lower, upper: joint limits with the roll-out's margin (7,) rad.
+        velocity_limit: joint speed limits (7,) rad/s. max_grasp_error: m.
+    """
+    finite = np.isfinite(q).all(1) & np.isfinite(qd).all(1) & np.isfinite(opening)
+    with np.errstate(invalid="ignore"):  # NaN compares false: the first test catches it
+        code = np.where(grasp_error > max_grasp_error, FAULT_GRASP, FAULT_NONE)
+        code = np.where(((q < lower) | (q > upper)).any(1), FAULT_JOINT_LIMIT, code)
+        code = np.where((np.abs(qd) > velocity_limit).any(1), FAULT_VELOCITY, code)
+        return np.where(finite, code, FAULT_NONFINITE)
+
+
 def _finite_or_zero(x: np.ndarray) -> np.ndarray:
     """``x`` with every NaN and infinity replaced by 0 (``np.nan_to_num`` to 0, in two ufuncs)."""
     return np.where(np.isfinite(x), x, 0.0)
@@ -185,13 +213,10 @@ def run_rollouts(
             qi, qdi = q[idx], qd[idx]
             max_open[idx] = np.fmax(max_open[idx], opening)  # a NaN never replaces a value
             grasp_err[idx] = np.fmax(grasp_err[idx], errs)
-            finite = np.isfinite(qi).all(1) & np.isfinite(qdi).all(1) & np.isfinite(opening)
+            code = fault_codes(
+                qi, qdi, opening, errs, lower, upper, vel_lim, rollout.max_grasp_error
+            )
             with np.errstate(invalid="ignore"):
-                # the first fault that applies, in this order (np.select's rule, in four ufuncs)
-                code = np.where(errs > rollout.max_grasp_error, FAULT_GRASP, FAULT_NONE)
-                code = np.where(((qi < lower) | (qi > upper)).any(1), FAULT_JOINT_LIMIT, code)
-                code = np.where((np.abs(qdi) > vel_lim).any(1), FAULT_VELOCITY, code)
-                code = np.where(finite, code, FAULT_NONFINITE)
                 opened = (code == FAULT_NONE) & (opening >= task.target)
             k = step // opl
             write = np.ones(len(idx), bool) if last_of_interval else (code != FAULT_NONE) | opened
@@ -256,6 +281,7 @@ __all__ = [
     "FAULT_VELOCITY",
     "RolloutConfig",
     "RolloutResult",
+    "fault_codes",
     "run_rollouts",
     "safe_torque",
 ]
