@@ -788,3 +788,17 @@ def test_the_last_joints_damping_bound_follows_dt(dt: float, guard: float, ok: b
                 "rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,0.09]",
             ]
         )
+
+
+@pytest.mark.parametrize("field", ["joint_damping", "torque_joint_damping", "speed_guard_damping"])
+def test_a_rollout_config_built_in_code_refuses_infinite_damping(field: str) -> None:
+    """The YAML loader refuses ``.inf`` for any number; a ``RolloutConfig`` built in code must
+    too, for its damping tuples: an infinite damping turns the inner loop's torques into NaN
+    (``inf * 0``) on the first step."""
+    from torchdoor.config import FieldError
+    from torchdoor.interface import RolloutConfig
+
+    values = list(getattr(RolloutConfig(), field))
+    values[2] = float("inf")
+    with pytest.raises(FieldError, match=f"{field}: must be finite and >= 0"):
+        RolloutConfig(**{field: tuple(values)})

@@ -243,10 +243,12 @@ def test_world_recovers_after_nonfinite_state(task: TaskSpec) -> None:
 def test_fault_codes_name_the_first_fault_in_order() -> None:
     """One world per case (roll-outs and the gymnasium env share this test): a healthy world,
     each fault alone, and worlds with several, where the earlier fault in the order non-finite,
-    speed, limit, grasp wins; a NaN anywhere is non-finite, whatever else is wrong."""
+    speed, limit, grasp wins. A NaN or infinity in the joint state or the opening is non-finite
+    whatever else is wrong; a NaN grasp error alone is no fault (its comparison is false), as
+    the slip test has always read it."""
     lower, upper, vel = -np.ones(7), np.ones(7), np.full(7, 2.0)
-    q, qd = np.zeros((8, 7)), np.zeros((8, 7))
-    opening, err = np.zeros(8), np.zeros(8)
+    q, qd = np.zeros((10, 7)), np.zeros((10, 7))
+    opening, err = np.zeros(10), np.zeros(10)
     qd[1, 3] = 2.5  # speed
     q[2, 6] = 1.2  # limit
     err[3] = 0.05  # grasp slip
@@ -254,6 +256,8 @@ def test_fault_codes_name_the_first_fault_in_order() -> None:
     qd[5, 2], q[5, 1] = -3.0, 1.5  # speed and limit: speed
     opening[6], qd[6, 0] = math.nan, 9.0  # NaN opening and speed: non-finite
     q[7, 5], err[7] = math.nan, math.nan  # NaN joint and slip: non-finite
+    qd[8, 4] = math.inf  # an infinite speed: non-finite, not a speed fault
+    err[9] = math.nan  # a NaN slip alone
     codes = fault_codes(q, qd, opening, err, lower, upper, vel, 0.02)
     assert codes.tolist() == [
         FAULT_NONE,
@@ -264,4 +268,6 @@ def test_fault_codes_name_the_first_fault_in_order() -> None:
         FAULT_VELOCITY,
         FAULT_NONFINITE,
         FAULT_NONFINITE,
+        FAULT_NONFINITE,
+        FAULT_NONE,
     ]

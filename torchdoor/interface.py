@@ -16,6 +16,7 @@ names for existing imports.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,17 +111,23 @@ class RolloutConfig:
         require(0 <= self.speed_guard <= 1, "speed_guard", "must be in [0, 1]")
         require(len(self.speed_guard_damping) == 7, "speed_guard_damping", "needs 7 values")
         require(
-            all(d >= 0 for d in self.speed_guard_damping), "speed_guard_damping", "must be >= 0"
+            all(0 <= d < math.inf for d in self.speed_guard_damping),
+            "speed_guard_damping",
+            "must be finite and >= 0",
         )
         require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(len(self.joint_damping) == 7, "joint_damping", "needs 7 values")
-        require(all(d >= 0 for d in self.joint_damping), "joint_damping", "must be >= 0")
+        require(
+            all(0 <= d < math.inf for d in self.joint_damping),
+            "joint_damping",
+            "must be finite and >= 0",
+        )
         require(len(self.torque_joint_damping) == 7, "torque_joint_damping", "needs 7 values")
         require(
-            all(d >= 0 for d in self.torque_joint_damping),
+            all(0 <= d < math.inf for d in self.torque_joint_damping),
             "torque_joint_damping",
-            "must be >= 0",
+            "must be finite and >= 0",
         )
 
     def damping_for(self, learn_torques: bool) -> tuple[float, ...]:
