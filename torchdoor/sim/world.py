@@ -363,7 +363,8 @@ def step_worlds(
     velocity and acceleration, so gravity compensation is exact; the clip is the data-sheet
     torque limit), and steps each world. The worlds are independent clients, so stepping them
     in turn is the same physics as stepping each alone; each row's arithmetic does not depend
-    on K, so results do not depend on how worlds are grouped.
+    on K, so results do not depend on how worlds are grouped (the guard skipped below onset can
+    leave an exactly zero torque at -0.0 instead of +0.0, which the physics does not tell apart).
 
     With ``guard = (onset, damping)`` (each (7,)), a joint turning faster than ``onset`` rad/s
     is damped by ``damping`` N m s/rad on the excess, every inner step: the speed guard of
