@@ -14,6 +14,10 @@ record per (task, seed) in ``--out`` (a rerun skips finished ones), and prints p
   succeeded at some point but not to the end);
 * wall time per (task, seed).
 
+Each record also keeps, per roll-out and experiment, the exploring roll-out's success, final
+opening and time to the target, and the greedy roll-out's success and final opening: what the
+README's diagnoses of slow and missed experiments are read from.
+
     python benchmarks/protocol.py --tasks door cabinet_door --seeds 0 1 2 3 4 --out /tmp/p
     python benchmarks/protocol.py --tasks configs/tasks/variants --seeds 0 1 -e 10
 """
@@ -83,8 +87,15 @@ def run_one(
         # (R, E) per roll-out and experiment, for diagnosis
         "explore_success": [r.success.int().tolist() for r in h],
         "explore_opening": [[round(float(x), 4) for x in r.opening] for r in h],
+        # s from the roll-out's start to the target (the episode length where not reached)
+        "explore_time_to_open": [[round(float(x), 2) for x in r.time_to_open] for r in h],
         "greedy_success": [
             r.greedy["success"].int().tolist() if r.greedy is not None else None for r in h
+        ],
+        # the greedy roll-out's final opening (rad or m): how close a failed one came
+        "greedy_opening": [
+            [round(float(x), 4) for x in r.greedy["opening"]] if r.greedy is not None else None
+            for r in h
         ],
         "explore_faults": int(sum(int((r.fault != 0).sum()) for r in h)),
         "wall_time_s": time.monotonic() - t0,
