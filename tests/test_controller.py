@@ -696,3 +696,26 @@ def test_gradcheck_joint_torque(kin64: ArmKinematics) -> None:
     w = torch.randn(3, 6, generator=g, dtype=F64, requires_grad=True)
     tau_n = torch.randn(3, 7, generator=g, dtype=F64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda a, b, c: joint_torque(a, b, c, 1e-2), (J, w, tau_n))
+
+
+@pytest.mark.parametrize(("angle", "ends"), [(90.0, True), (135.0, False), (180.0, False)])
+def test_a_sharp_turn_ends_the_motion_only_past_the_reversal_angle(
+    angle: float, ends: bool
+) -> None:
+    """A motion along u turns by 113 degrees (a lever at its stop, then the released door's
+    swing): with ``reversal_angle_deg`` 90 that is a reversal and ends the moving test; with
+    135 the motion goes on (the hold keeps it), and a return straight back still ends it."""
+    cfg = _cfg(power_gate=False, ki=0.0, reversal_stops=True, reversal_angle_deg=angle)
+    u = torch.tensor([[0.0, 0.0, 1.0]], dtype=F64)
+    a = math.radians(113.0)
+    turned = torch.tensor([[math.sin(a), 0.0, math.cos(a)]], dtype=F64)
+    q0 = quat.identity(1, dtype=F64)
+    for direction, expect_end in ((turned, ends), (-u, angle < 180.0)):
+        loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
+        pos = torch.zeros(1, 3, dtype=F64)
+        moving = []
+        for k in range(6):
+            pos = pos + 0.1 * DT_OUTER * (u if k < 5 else direction)
+            moving.append(bool(loop.observe(pos, q0)["moving"]))
+        assert moving[:5] == [False, False, True, True, True]
+        assert moving[5] is (not expect_end)
