@@ -125,6 +125,9 @@ class RolloutPlan:
         valid: which sampler entries hold a roll-out (K, L) bool.
         greedy: learned wrench only (no controller, no noise).
         rollout_index: learning-cycle index (for the record only).
+        clock: (K,) bool or None: worlds whose travelled distance nu advances by
+            ``time_speed`` alone, whatever the tool does, so that the phase follows the tables
+            in time (the elite replay on its own clock, ``LearnerConfig.elite_clock``).
     """
 
     weights: Tensor
@@ -136,6 +139,7 @@ class RolloutPlan:
     valid: Tensor
     greedy: bool = False
     rollout_index: int = 0
+    clock: Tensor | None = None
 
     @property
     def n_worlds(self) -> int:
@@ -148,7 +152,10 @@ class RolloutPlan:
     def select(self, idx: slice | list[int] | Tensor) -> RolloutPlan:
         """The plan for a subset of the worlds (e.g. one worker's share)."""
         tensors = {f: getattr(self, f)[idx] for f in self.TENSOR_FIELDS}
-        return RolloutPlan(**tensors, greedy=self.greedy, rollout_index=self.rollout_index)
+        clock = None if self.clock is None else self.clock[idx]
+        return RolloutPlan(
+            **tensors, greedy=self.greedy, rollout_index=self.rollout_index, clock=clock
+        )
 
 
 def across(wrench: Tensor, normal: Tensor, keep_pull: bool = False) -> Tensor:
@@ -219,9 +226,12 @@ class Agent:
         new roll-out to the end of its profile as soon as it moves a little further). Where no
         stored roll-out reached nu, the canonical time phase is used. The phase never moves
         backward and, with ``max_phase_lag``, never advances slower than the canonical rate
-        divided by ``max_phase_lag``.
+        divided by ``max_phase_lag``. Worlds of ``plan.clock`` credit time only.
         """
-        self.nu = self.nu + (speed + self.cfg.gamma * ang_speed + self.cfg.time_speed) * dt
+        motion = speed + self.cfg.gamma * ang_speed
+        if self.plan.clock is not None:
+            motion = torch.where(self.plan.clock, torch.zeros_like(motion), motion)
+        self.nu = self.nu + (motion + self.cfg.time_speed) * dt
         K = self.nu.shape[0]
         s_time = torch.full((K,), self.time_phase(t))
         if self.cfg.phase_alignment and self.any_valid:

@@ -107,6 +107,10 @@ def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) ->
                 "s_table": plan.s_table,  # (E, L, T)
                 "terminal_cost": plan.terminal_cost,  # (E, L)
                 "valid": plan.valid,  # (E, L) bool
+                # (E,) bool: the phase follows the tables in time (``learner.elite_clock``)
+                "clock": torch.zeros(plan.n_worlds, dtype=torch.bool)
+                if plan.clock is None
+                else plan.clock,
             },
             "task": to_dict(task),
             "config": to_dict(config),

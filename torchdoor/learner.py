@@ -109,6 +109,13 @@ class LearnerConfig:
             can blend them into a wrench that opens nothing while a single roll-out does.
             One more greedy roll-out of the batch, only in cycles where that happens.
             ``False`` = greedy evaluates the PI² policy alone.
+        elite_clock: the elite is replayed on its own clock: its phase follows, in time, the
+            phase its exploring roll-out had (one table; :class:`RolloutPlan` ``clock``)
+            instead of being read off the sampler's tables at the replay's travelled distance.
+            That roll-out's distance grew with the controller's motion, which a greedy replay
+            has not, so (22) ran its encoded pushes at other times than the ones that opened
+            the mechanism. Only where the elite replay runs (``greedy_elite``); an adopted
+            elite keeps its clock as the policy.
     """
 
     rollouts: int = 20
@@ -132,6 +139,7 @@ class LearnerConfig:
     greedy_every: int = 1
     elitist: bool = True
     greedy_elite: bool = True
+    elite_clock: bool = False
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -404,10 +412,13 @@ class Learner:
             return candidate, g
         s = self.sampler
         cost = torch.where(success, s.total_cost, torch.full_like(s.total_cost, float("inf")))
-        best = s.weights[torch.arange(self.E), cost.argmin(-1)]  # (E, D, M)
+        j = cost.argmin(-1)
+        best = s.weights[torch.arange(self.E), j]  # (E, D, M)
         elite = dataclasses.replace(
             candidate, weights=torch.where(need.view(-1, 1, 1), best, candidate.weights)
         )
+        if self.cfg.learner.elite_clock:
+            elite = _on_own_clock(elite, need, s.extras["phase"][torch.arange(self.E), j], self.cfg)
         # only the experiments that need it are replayed: a roll-out is a pure function of its
         # plan, so every other row would repeat ``g`` exactly
         rows = torch.nonzero(need).flatten()
@@ -578,7 +589,42 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
         return torch.where(mask.view(-1, *([1] * (x.ndim - 1))), x, y)
 
     tensors = {f: pick(getattr(a, f), getattr(b, f)) for f in RolloutPlan.TENSOR_FIELDS}
-    return RolloutPlan(**tensors, greedy=True, rollout_index=b.rollout_index)
+    clock = None
+    if a.clock is not None or b.clock is not None:
+        none = torch.zeros(mask.shape[0], dtype=torch.bool)
+        clock = torch.where(
+            mask,
+            none if a.clock is None else a.clock,
+            none if b.clock is None else b.clock,
+        )
+    return RolloutPlan(**tensors, greedy=True, rollout_index=b.rollout_index, clock=clock)
+
+
+def _on_own_clock(plan: RolloutPlan, rows: Tensor, phase: Tensor, config: Config) -> RolloutPlan:
+    """``plan`` with the worlds ``rows`` (K,) bool replayed on their elite's own clock.
+
+    ``phase`` (K, T) is the phase each elite roll-out had at the end of each learning interval.
+    Those worlds get one valid table, that phase against the distance time alone credits
+    (``time_speed * t``), and ``clock`` set, so their phase follows the elite's in time
+    whatever the replay's tool does (:meth:`Agent.phase`).
+    """
+    T = phase.shape[-1]
+    t_end = (torch.arange(T) + 1.0) * config.rollout.learn_dt
+    nu = torch.zeros_like(plan.nu_table)
+    nu[:, 0] = config.policy.time_speed * t_end
+    s_table = torch.zeros_like(plan.s_table)
+    s_table[:, 0] = phase
+    first = torch.zeros_like(plan.valid)
+    first[:, 0] = True
+    r2, r3 = rows.view(-1, 1), rows.view(-1, 1, 1)
+    return dataclasses.replace(
+        plan,
+        nu_table=torch.where(r3, nu, plan.nu_table),
+        s_table=torch.where(r3, s_table, plan.s_table),
+        valid=torch.where(r2, first, plan.valid),
+        terminal_cost=torch.where(r2, torch.ones_like(plan.terminal_cost), plan.terminal_cost),
+        clock=rows.clone() if plan.clock is None else plan.clock | rows,
+    )
 
 
 def _scatter_result(base: RolloutResult, rows: Tensor, part: RolloutResult) -> RolloutResult:
