@@ -209,3 +209,31 @@ def test_a_successful_exploration_is_replayed_when_the_update_fails(elite: bool)
         assert torch.equal(learner.policy_plan().weights[0], stored)
     else:
         assert len(sim.greedy_plans) == 1 and not learner.has_incumbent.any()
+
+
+def test_the_elite_is_replayed_on_its_own_clock() -> None:
+    """``elite_clock``: the replay of the stored success carries one table, that roll-out's
+    phase against time-only distance, with ``clock`` set; the adopted elite keeps its clock as
+    the policy, through a checkpoint."""
+    cfg = load_config(overrides=["learner.elite_clock=true"])
+    learner = Learner(cfg, 0.3, n_experiments=3, seed=0)
+    sim = EliteSim(learner.T)
+    learner.cycle(sim)
+    replay = sim.greedy_plans[1]  # experiment 0 only
+    s = learner.sampler
+    slot = int(torch.nonzero(s.valid[0] & (s.terminal_cost[0] < 100)).flatten()[0])
+    assert replay.clock is not None and replay.clock.tolist() == [True]
+    assert replay.valid[0].tolist() == [True] + [False] * (replay.valid.shape[1] - 1)
+    t_end = (torch.arange(learner.T) + 1.0) * cfg.rollout.learn_dt
+    torch.testing.assert_close(replay.nu_table[0, 0], cfg.policy.time_speed * t_end)
+    torch.testing.assert_close(replay.s_table[0, 0], s.extras["phase"][0, slot])
+    assert sim.greedy_plans[0].clock is None  # the PI² candidate reads (22) as before
+    only = torch.full_like(learner.weights, float("nan"))
+    only[0] = _stored_success_weights(learner)
+    sim.only = only
+    learner.cycle(sim)
+    assert learner.has_incumbent.tolist() == [True, False, False]
+    assert learner.policy_plan().clock.tolist() == [True, False, False]
+    restored = Learner(cfg, 0.3, n_experiments=3, seed=0)
+    restored.load_state_dict(learner.state_dict())
+    assert restored.policy_plan().clock.tolist() == [True, False, False]

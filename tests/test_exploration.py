@@ -198,12 +198,13 @@ def test_a_stopped_motion_holds_the_proportional_push_not_the_integral() -> None
 
 
 def test_plan_tensor_fields_are_every_tensor_field() -> None:
-    """RolloutPlan.select and the learner's per-world choice copy TENSOR_FIELDS: all of them."""
+    """RolloutPlan.select and the learner's per-world choice copy TENSOR_FIELDS: all of them
+    (``clock``, None unless set, they copy on their own: its tests are the elite-clock ones)."""
     import dataclasses
 
     from torchdoor.agent import RolloutPlan
 
-    names = {f.name for f in dataclasses.fields(RolloutPlan)} - {"greedy", "rollout_index"}
+    names = {f.name for f in dataclasses.fields(RolloutPlan)} - {"greedy", "rollout_index", "clock"}
     assert set(RolloutPlan.TENSOR_FIELDS) == names
 
 
@@ -253,3 +254,40 @@ def test_hold_face_leaves_no_push_into_the_face(sign: float) -> None:
     torch.testing.assert_close(across(w, n, keep_pull=True), out)
     pull = torch.cat([-w[:, :3], w[:, 3:]], dim=-1)
     torch.testing.assert_close(across(pull, n, keep_pull=True), pull)
+
+
+def test_a_world_on_its_own_clock_follows_its_table_in_time() -> None:
+    """``RolloutPlan.clock``: a world on the clock credits ``time_speed`` alone to nu, so its
+    phase is its one table's phase at that time, however fast its tool moves; a world beside it
+    without the clock reads the same table at its travelled distance (ahead in phase)."""
+    from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
+
+    M, T, L = 10, 60, 2
+    policy = PolicyConfig()
+    t_end = (torch.arange(T) + 1.0) * 0.1
+    table = torch.exp(-policy.alpha_s * t_end / 6.0)  # the canonical phase, as a stored table
+    nu = torch.zeros(2, L, T)
+    nu[:, 0] = policy.time_speed * t_end
+    s = torch.ones(2, L, T)
+    s[:, 0] = table
+    plan = RolloutPlan(
+        weights=torch.zeros(2, 3, M),
+        time_noise=torch.zeros(2, 3, T),
+        weight_noise=torch.zeros(2, 3, M),
+        nu_table=nu,
+        s_table=s,
+        terminal_cost=torch.ones(2, L),
+        valid=torch.tensor([[True, False], [True, False]]),
+        greedy=True,
+        clock=torch.tensor([True, False]),
+    )
+    agent = Agent(plan, policy, 6.0, 0.1, max_force=40.0, max_torque=5.0)
+    dt = 0.05
+    for k in range(20):  # 1 s with the tool at 0.1 m/s in both worlds
+        phase = agent.phase(k * dt, torch.tensor([0.1, 0.1]), torch.zeros(2), dt)
+    assert float(agent.nu[0]) == pytest.approx(policy.time_speed * 1.0)
+    assert float(agent.nu[1]) == pytest.approx((0.1 + policy.time_speed) * 1.0)
+    assert float(phase[0]) == pytest.approx(math.exp(-policy.alpha_s * 1.0 / 6.0), rel=1e-5)
+    assert float(phase[1]) < float(phase[0])  # read off at 0.11 m: ahead (capped by the lead)
+    # the clock survives the selection of a worker's share
+    assert plan.select([1, 0]).clock.tolist() == [False, True]
