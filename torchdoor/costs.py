@@ -26,11 +26,14 @@ makes one set of weights serve angles (rad) and distances (m).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TypeVar
 
 import torch
 from torch import Tensor
 
 from torchdoor.config import require
+
+T = TypeVar("T", float, Tensor)
 
 
 @dataclass(frozen=True)
@@ -54,10 +57,26 @@ class CostConfig:
         require(self.fail_weight > 0, "fail_weight", "must be > 0")
         require(self.control_weight >= 0, "control_weight", "must be >= 0")
 
+    def step_rate(self, speed: T, wrench_sq: T, v_d: float) -> T:
+        """The intermediate cost per second, ``w_v |v_d - |p_dot|| + R |u|^2 / 2``.
+
+        ``speed`` (m/s) and ``wrench_sq`` (the policy wrench's squared norm, already capped at
+        ``max_wrench**2``) are floats or tensors of one shape; the result has it too.
+        """
+        return self.speed_weight * abs(v_d - speed) + 0.5 * self.control_weight * wrench_sq
+
+    def worst_rate(self, v_d: float, max_wrench: float) -> float:
+        """:meth:`step_rate` of a tool standing still under the largest wrench: per second."""
+        return self.step_rate(0.0, max_wrench**2, v_d)
+
     def failure_offset(self, episode_length: float, v_d: float, max_wrench: float) -> float:
         """C_fail: the largest cost any successful roll-out can reach."""
-        per_second = self.speed_weight * v_d + 0.5 * self.control_weight * max_wrench**2
-        return episode_length * (1.0 + per_second)
+        return episode_length * (1.0 + self.worst_rate(v_d, max_wrench))
+
+    def failure_cost(self, progress: T, c_fail: float) -> T:
+        """The terminal cost of a failure that reached ``progress`` (fraction of the target in
+        [0, 1], float or tensor): ``C_fail + w_f (1 - progress)``."""
+        return c_fail + self.fail_weight * (1.0 - progress)
 
 
 def rollout_costs(
@@ -87,15 +106,14 @@ def rollout_costs(
     Returns:
         ``step_costs`` (E, T) and ``terminal`` (E,), both > 0 where it matters for (22).
     """
-    effort = 0.5 * cfg.control_weight * wrench.pow(2).sum(-1).clamp(max=max_wrench**2)
-    step = (cfg.speed_weight * (v_d - speed).abs() + effort) * learn_dt
+    step = cfg.step_rate(speed, wrench.pow(2).sum(-1).clamp(max=max_wrench**2), v_d) * learn_dt
     # a fault voids the roll-out: it is charged as if the tool had stood still throughout, so
     # no faulty roll-out can look cheaper than an honest failure
-    worst = (cfg.speed_weight * v_d + 0.5 * cfg.control_weight * max_wrench**2) * learn_dt
+    worst = cfg.worst_rate(v_d, max_wrench) * learn_dt
     step = torch.where((fault != 0).unsqueeze(-1), torch.full_like(step, worst), step)
     progress = (final_opening / target).clamp(0.0, 1.0)
     c_fail = cfg.failure_offset(episode_length, v_d, max_wrench)
-    fail = c_fail + cfg.fail_weight * (1.0 - progress)
+    fail = cfg.failure_cost(progress, c_fail)
     fail = torch.where(fault != 0, torch.full_like(fail, c_fail + cfg.fail_weight), fail)
     terminal = torch.where(success, time_to_open.to(fail.dtype), fail)
     return step, terminal

@@ -180,10 +180,7 @@ class DoorEnv(_EnvBase):
         self.v_d = float(cc.v_d)
         self.max_wrench = math.hypot(cc.max_force, cc.max_torque)
         self.c_fail = self.costs.failure_offset(self.episode_length, self.v_d, self.max_wrench)
-        self.worst_step = (
-            self.costs.speed_weight * self.v_d
-            + 0.5 * self.costs.control_weight * self.max_wrench**2
-        ) * self.outer_dt
+        self.worst_step = self.costs.worst_rate(self.v_d, self.max_wrench) * self.outer_dt
 
         n_act = 6 if self.learn_torques else 3
         high = np.array([self.max_force] * 3 + [self.max_torque] * (n_act - 3), dtype=np.float32)
@@ -317,8 +314,8 @@ class DoorEnv(_EnvBase):
         self._fault = self._fault_code(opening)
         self._state()
         speed = float(np.linalg.norm(np.nan_to_num(self._pos - pos_before))) / self.outer_dt
-        effort = 0.5 * self.costs.control_weight * min(float(wrench @ wrench), self.max_wrench**2)
-        step_cost = (self.costs.speed_weight * abs(self.v_d - speed) + effort) * self.outer_dt
+        wrench_sq = min(float(wrench @ wrench), self.max_wrench**2)
+        step_cost = self.costs.step_rate(speed, wrench_sq, self.v_d) * self.outer_dt
         if not math.isfinite(step_cost):
             step_cost = self.worst_step
         cost = step_cost
@@ -337,7 +334,7 @@ class DoorEnv(_EnvBase):
         elif self._step >= self.max_steps:
             truncated = True
             progress = min(max(opening / self.task.target, 0.0), 1.0)
-            cost += self.c_fail + self.costs.fail_weight * (1.0 - progress)
+            cost += self.costs.failure_cost(progress, self.c_fail)
         self._cost += cost
         if terminated or truncated:
             self._needs_reset = True
