@@ -23,7 +23,7 @@ learner:
   greedy_every: 1       # paper: 5; 1 evaluates after every roll-out ("roll-outs to learn")
   elitist: true         # an update replaces a policy that works only if it works too
   greedy_elite: true    # a failed greedy roll-out is followed by the best successful stored one, replayed greedily
-  elite_clock: false    # candidate: that replay follows the stored roll-out's phase in time, not at the replay's distance
+  elite_clock: true     # ...and that replay follows the stored roll-out's phase in time, not at the replay's distance (false = before)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

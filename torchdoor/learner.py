@@ -115,7 +115,8 @@ class LearnerConfig:
             That roll-out's distance grew with the controller's motion, which a greedy replay
             has not, so (22) ran its encoded pushes at other times than the ones that opened
             the mechanism. Only where the elite replay runs (``greedy_elite``); an adopted
-            elite keeps its clock as the policy.
+            elite keeps its clock as the policy. ``False`` = the replay at its own distance
+            (the release before).
     """
 
     rollouts: int = 20
@@ -139,7 +140,7 @@ class LearnerConfig:
     greedy_every: int = 1
     elitist: bool = True
     greedy_elite: bool = True
-    elite_clock: bool = False
+    elite_clock: bool = True
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
