@@ -72,6 +72,5 @@ costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
   control_weight: 0.001 # R of (13) on the policy share of the wrench, per N^2 s
-  latch_weight: 0.0     # candidate: a failure costs this much more per fraction of the way to its latch threshold the handle never went
 physics:
   wrist_armature_everywhere: true  # the wrist motor's armature (0.005 kg m^2) in every task; false = the URDF's bare flange

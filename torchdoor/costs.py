@@ -46,23 +46,16 @@ class CostConfig:
         control_weight: R of the control cost in (13), per N^2 s. Among roll-outs that move
             nothing it prefers the smaller forces, so the policy does not drift into pushing
             ever harder against a stop.
-        latch_weight: w_l, a failure's cost per fraction of the unlatching it did not do:
-            ``+ w_l (1 - clamp(max_t handle / threshold, 0, 1))``. Among roll-outs that opened
-            nothing, the paper's cost ranks by speed tracking and effort alone, noise-level
-            differences that PI²'s eliteness scaling then magnifies; this ranks a roll-out that
-            freed the latch above one that did not. 0 = the paper (and the release before).
     """
 
     speed_weight: float = 10.0
     fail_weight: float = 10.0
     control_weight: float = 0.001
-    latch_weight: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
         require(self.fail_weight > 0, "fail_weight", "must be > 0")
         require(self.control_weight >= 0, "control_weight", "must be >= 0")
-        require(self.latch_weight >= 0, "latch_weight", "must be >= 0")
 
     def step_rate(self, speed: T, wrench_sq: T, v_d: float) -> T:
         """The intermediate cost per second, ``w_v |v_d - |p_dot|| + R |u|^2 / 2``.
@@ -80,18 +73,10 @@ class CostConfig:
         """C_fail: the largest cost any successful roll-out can reach."""
         return episode_length * (1.0 + self.worst_rate(v_d, max_wrench))
 
-    def failure_cost(self, progress: T, c_fail: float, unlatched: T | float = 1.0) -> T:
+    def failure_cost(self, progress: T, c_fail: float) -> T:
         """The terminal cost of a failure that reached ``progress`` (fraction of the target in
-        [0, 1], float or tensor) and ``unlatched`` (fraction of the handle's way to its latch
-        threshold, in [0, 1]): ``C_fail + w_f (1 - progress) + w_l (1 - unlatched)``."""
-        cost = c_fail + self.fail_weight * (1.0 - progress)
-        if self.latch_weight > 0:
-            cost = cost + self.latch_weight * (1.0 - unlatched)
-        return cost
-
-    def fault_cost(self, c_fail: float) -> float:
-        """The terminal cost of a roll-out that ended in a fault: the worst failure's."""
-        return self.failure_cost(0.0, c_fail, 0.0)
+        [0, 1], float or tensor): ``C_fail + w_f (1 - progress)``."""
+        return c_fail + self.fail_weight * (1.0 - progress)
 
 
 def rollout_costs(
@@ -107,7 +92,6 @@ def rollout_costs(
     episode_length: float,
     cfg: CostConfig,
     max_wrench: float,
-    unlatched: Tensor | None = None,
 ) -> tuple[Tensor, Tensor]:
     """Intermediate and terminal costs.
 
@@ -118,9 +102,6 @@ def rollout_costs(
         fault: (E,) long, 0 = none.
         target: phi_d (rad or m). v_d: desired speed (m/s). learn_dt, episode_length: s.
         max_wrench: the norm cap of the applied wrench (bounds the control cost).
-        unlatched: (E,) the fraction of the handle's way to its latch threshold each roll-out
-            reached, in [0, 1] (:func:`unlatched_fraction`); read only where
-            ``cfg.latch_weight > 0``, and then required.
 
     Returns:
         ``step_costs`` (E, T) and ``terminal`` (E,), both > 0 where it matters for (22).
@@ -132,20 +113,7 @@ def rollout_costs(
     step = torch.where((fault != 0).unsqueeze(-1), torch.full_like(step, worst), step)
     progress = (final_opening / target).clamp(0.0, 1.0)
     c_fail = cfg.failure_offset(episode_length, v_d, max_wrench)
-    if cfg.latch_weight > 0:
-        if unlatched is None:
-            raise ValueError("costs.latch_weight > 0 needs the roll-outs' unlatched fraction")
-        fail = cfg.failure_cost(progress, c_fail, unlatched.to(progress.dtype))
-        worst_fail = cfg.fault_cost(c_fail)
-    else:
-        fail = cfg.failure_cost(progress, c_fail)
-        worst_fail = c_fail + cfg.fail_weight
-    fail = torch.where(fault != 0, torch.full_like(fail, worst_fail), fail)
+    fail = cfg.failure_cost(progress, c_fail)
+    fail = torch.where(fault != 0, torch.full_like(fail, c_fail + cfg.fail_weight), fail)
     terminal = torch.where(success, time_to_open.to(fail.dtype), fail)
     return step, terminal
-
-
-def unlatched_fraction(handle: Tensor, threshold: float) -> Tensor:
-    """How far each roll-out's handle got toward freeing its latch: ``clamp(max_t handle /
-    threshold, 0, 1)``, (E,) from ``handle`` (E, T) (rad or m, as ``threshold``)."""
-    return (handle.amax(-1) / threshold).clamp(0.0, 1.0)

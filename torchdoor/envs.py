@@ -275,7 +275,6 @@ class DoorEnv(_EnvBase):
         self._t = 0.0
         self._step = 0
         self._cost = 0.0
-        self._handle_max = 0.0
         self._success = False
         self._fault = FAULT_NONE
         self._needs_reset = False
@@ -312,8 +311,6 @@ class DoorEnv(_EnvBase):
         self._t = self._step * self.outer_dt
 
         opening, handle, _, _ = self.world.mechanism.joint_positions()
-        if math.isfinite(handle):
-            self._handle_max = max(self._handle_max, handle)
         self._fault = self._fault_code(opening)
         self._state()
         speed = float(np.linalg.norm(np.nan_to_num(self._pos - pos_before))) / self.outer_dt
@@ -329,7 +326,6 @@ class DoorEnv(_EnvBase):
             terminated = True
             total_steps = self.worst_step * self.max_steps
             cost = total_steps - self._cost + self.c_fail + self.costs.fail_weight
-            cost += self.costs.latch_weight
         elif math.isfinite(opening) and opening >= self.task.target:
             terminated = True
             self._success = True
@@ -338,8 +334,7 @@ class DoorEnv(_EnvBase):
         elif self._step >= self.max_steps:
             truncated = True
             progress = min(max(opening / self.task.target, 0.0), 1.0)
-            unlatched = min(max(self._handle_max / self.task.latch.threshold, 0.0), 1.0)
-            cost += self.costs.failure_cost(progress, self.c_fail, unlatched)
+            cost += self.costs.failure_cost(progress, self.c_fail)
         self._cost += cost
         if terminated or truncated:
             self._needs_reset = True

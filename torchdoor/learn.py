@@ -189,12 +189,7 @@ def _start_learner(
 ) -> tuple[Learner, float]:
     """A fresh learner, or the one saved in ``ckpt_path`` (``resume``); and its wall time so far."""
     learner = Learner(
-        config,
-        task.target,
-        experiments,
-        n_dims=6 if task.learn_torques else 3,
-        seed=seed,
-        unlatch_at=task.latch.threshold,
+        config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
     )
     if not resume:
         return learner, 0.0

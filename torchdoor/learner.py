@@ -22,7 +22,7 @@ from torch import Tensor
 from torchdoor.agent import PolicyConfig, RolloutPlan
 from torchdoor.config import apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
-from torchdoor.costs import CostConfig, rollout_costs, unlatched_fraction
+from torchdoor.costs import CostConfig, rollout_costs
 from torchdoor.interface import (
     FAULT_NONE,
     FLANGE_INERTIA,
@@ -225,24 +225,13 @@ class Learner:
         n_experiments: E.
         n_dims: D, 3 (forces) or 6 (forces and torques).
         seed: seed of the learner's generator (all exploration noise comes from it).
-        unlatch_at: the task's latch threshold (handle position, rad or m), which the cost's
-            ``costs.latch_weight`` term reads; needed only where that weight is > 0.
     """
 
     def __init__(
-        self,
-        config: Config,
-        target: float,
-        n_experiments: int,
-        n_dims: int = 3,
-        seed: int = 0,
-        unlatch_at: float | None = None,
+        self, config: Config, target: float, n_experiments: int, n_dims: int = 3, seed: int = 0
     ) -> None:
-        if config.costs.latch_weight > 0 and unlatch_at is None:
-            raise ValueError("costs.latch_weight > 0 needs the task's latch threshold (unlatch_at)")
         self.cfg = config
         self.target = target
-        self.unlatch_at = unlatch_at
         self.E = n_experiments
         self.D = n_dims
         self.M = config.policy.n_kernels
@@ -382,7 +371,6 @@ class Learner:
             rc.episode_length,
             self.cfg.costs,
             math.hypot(cc.max_force, cc.max_torque),
-            None if self.unlatch_at is None else unlatched_fraction(r.handle, self.unlatch_at),
         )
 
     def encode(self, r: RolloutResult, plan: RolloutPlan) -> Tensor:
