@@ -114,6 +114,6 @@ def rollout_costs(
     progress = (final_opening / target).clamp(0.0, 1.0)
     c_fail = cfg.failure_offset(episode_length, v_d, max_wrench)
     fail = cfg.failure_cost(progress, c_fail)
-    fail = torch.where(fault != 0, torch.full_like(fail, c_fail + cfg.fail_weight), fail)
+    fail = torch.where(fault != 0, torch.full_like(fail, cfg.failure_cost(0.0, c_fail)), fail)
     terminal = torch.where(success, time_to_open.to(fail.dtype), fail)
     return step, terminal
