@@ -16,7 +16,7 @@ learner:
   time_weighting: true
   encode: aligned       # see torchdoor/learner.py; "time" = the paper's fit on the time phase
   ridge: 0.3            # of the aligned fit of the controller's share: 1.0 kept 67 % of a 0.9 s unlatching push, 0.3 keeps 82 %
-  prior_shrink: 0.15    # until a roll-out succeeds, pull the policy 15 % back toward zero per update
+  prior_shrink: 0.5     # until a roll-out succeeds, pull the policy 50 % back toward zero per update (0.15 before)
   prior_shrink_torque: 0.5  # the same, 50 %, for the torque dimensions of tasks that learn torques (knobs)
   phase_weights: cost   # weights of stored roll-outs in (22): "cost" = 1/c_t (paper), "pi2" = their PI² probabilities
   sampler_size: 10      # importance sampler length L

@@ -79,6 +79,13 @@ class LearnerConfig:
             force weights (all weights of a force-only task) are scaled by
             ``1 - prior_shrink`` (a pull back toward the initial zero profile), so a policy
             that found nothing does not random-walk into pushing against stops. 0 = off.
+            Before the first success PI² learns from failures alone, and the policy they shape
+            is a worse place to search from than zero: on the door, roll-out 0 (zero policy)
+            succeeds in 54 % of experiments, later roll-outs before any success in 36 % at
+            0.15 and 47 % at 0.5. At 0.5 the search stays near zero but keeps half of what the
+            controller pushed along the mechanism's play, the pull a knob door needs once its
+            knob is turned (knob door seed 0, experiment 7: never opened at 0.7 and 0.9,
+            learned at roll-out 14 at 0.5). README *departures*.
         prior_shrink_torque: the same pull for the torque dimensions of tasks that learn
             torques, stronger: a torque against a knob's stop twists the compliant wrist a
             little, the moving test counts that rotation and (11) adds to it, so an experiment
@@ -133,7 +140,7 @@ class LearnerConfig:
     time_weighting: bool = True
     encode: Literal["time", "aligned"] = "aligned"
     ridge: float = 0.3
-    prior_shrink: float = 0.15
+    prior_shrink: float = 0.5
     prior_shrink_torque: float = 0.5
     phase_weights: Literal["cost", "pi2"] = "cost"
     sampler_size: int = 10
