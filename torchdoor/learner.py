@@ -87,12 +87,13 @@ class LearnerConfig:
             knob is turned (knob door seed 0, experiment 7: never opened at 0.7 and 0.9,
             learned at roll-out 14 at 0.5). README *departures*.
         prior_shrink_torque: the same pull for the torque dimensions of tasks that learn
-            torques, stronger: a torque against a knob's stop twists the compliant wrist a
-            little, the moving test counts that rotation and (11) adds to it, so an experiment
-            that has found nothing drifts into twisting the wrong way while its noise no longer
-            starts the twist (drawer knob seed 7, experiment 0, traced: -0.54 N m about the knob
-            axis after 20 roll-outs, the knob never past 0.06 rad). At 0.5 the torque search
-            stays centred near no torque: knob tasks seeds 0-4, 196/200 -> 200/200 learned.
+            torques (chosen when the forces' pull was 0.15, and kept apart from it): a torque
+            against a knob's stop twists the compliant wrist a little, the moving test counts
+            that rotation and (11) adds to it, so an experiment that has found nothing drifts
+            into twisting the wrong way while its noise no longer starts the twist (drawer
+            knob seed 7, experiment 0, traced: -0.54 N m about the knob axis after 20
+            roll-outs, the knob never past 0.06 rad). At 0.5 the torque search stays centred
+            near no torque: knob tasks seeds 0-4, 196/200 -> 200/200 learned.
         phase_weights: how the stored roll-outs are weighted in the auxiliary phase (22):
             ``cost`` — by ``1 / c_t``, the paper; ``pi2`` — by their PI² (episodic)
             probabilities ``exp(-h (J - min J) / (max J - min J))``, the same eliteness that
