@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from torchdoor.phase import auxiliary_phase, pad_after, phase_at_distance, travelled_distance
+from torchdoor.phase import auxiliary_phase, pad_after, phase_at_distance
 from torchdoor.rbf import canonical_phase
 
 DT = torch.float64
@@ -24,23 +24,9 @@ def _interp_ref(x: float, xs: list[float], ys: list[float]) -> float:
     return ys[i - 1] + (x - xs[i - 1]) / (xs[i] - xs[i - 1]) * (ys[i] - ys[i - 1])
 
 
-def test_travelled_distance_closed_form():
-    v = torch.full((2, T), 0.2, dtype=DT)
-    v[1] = -0.2  # speeds are taken in absolute value
-    w = torch.full((2, T), 0.5, dtype=DT)
-    nu = travelled_distance(v, w, dt=STEP, gamma=0.1)
-    k = torch.arange(1, T + 1, dtype=DT)
-    torch.testing.assert_close(nu, (k * (0.2 + 0.1 * 0.5) * STEP).expand(2, T))
-    with pytest.raises(ValueError):
-        travelled_distance(v, w[:, :3], STEP, 0.1)
-    with pytest.raises(ValueError):
-        travelled_distance(v, w, 0.0, 0.1)
-
-
 def _stored_rollout(speed: float) -> tuple[torch.Tensor, torch.Tensor]:
     """(nu, s) of a roll-out at constant speed, each of shape (T,)."""
-    v = torch.full((1, T), speed, dtype=DT)
-    nu = travelled_distance(v, torch.zeros_like(v), dt=STEP, gamma=0.0)[0]
+    nu = speed * STEP * torch.arange(1, T + 1, dtype=DT)  # nu(k) = sum_{i<=k} |v| dt
     return nu, canonical_phase(T, ALPHA, dtype=DT)
 
 

@@ -17,7 +17,7 @@ from torchdoor.pi2 import (
     pi2_timestep_weights,
     pi2_update,
 )
-from torchdoor.rbf import RBFBasis, canonical_phase, phase_at_time
+from torchdoor.rbf import RBFBasis, canonical_phase
 
 DT = torch.float64
 
@@ -237,7 +237,7 @@ class _ViaPoint:
     def __init__(self) -> None:
         self.basis = RBFBasis(M_TOY, alpha_s=ALPHA).double()
         self.phi = self.basis.features(canonical_phase(T_TOY, ALPHA, dtype=DT))  # (T, M)
-        s_via = phase_at_time(torch.tensor(0.5, dtype=DT), 1.0, ALPHA)
+        s_via = torch.tensor(math.exp(-ALPHA * 0.5), dtype=DT)  # the canonical phase at t = tau / 2
         self.phi_via = self.basis.features(s_via)  # (M,)
         self.dt = 1.0 / (T_TOY - 1)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+import pytorch_kinematics as pk
 import torch
 
 from torchdoor import quaternion as quat
@@ -83,7 +84,8 @@ def test_rotate_matches_matrix():
     torch.testing.assert_close(quat.rotate(q[0], vv), vv @ quat.to_matrix(q[0]).T)
 
 
-def test_from_matrix_round_trip_all_branches():
+def test_pytorch_kinematics_matrix_to_quaternion_matches_our_convention():
+    # the matrix -> quaternion conversion of the batched kinematics (torchdoor.kinematics)
     g = _gen(10)
     axis, angle = _random_axis_angle(200, g)
     # include near-pi rotations about each axis (exercise the x/y/z Shepperd branches)
@@ -92,8 +94,7 @@ def test_from_matrix_round_trip_all_branches():
     axis = torch.cat((axis, extra_axis))
     angle = torch.cat((angle, extra_angle))
     R = _rodrigues(axis, angle)
-    q = quat.from_matrix(R)
-    assert (q[..., 0] >= 0).all()
+    q = pk.matrix_to_quaternion(R)  # [w, x, y, z]
     torch.testing.assert_close(q.norm(dim=-1), torch.ones(len(q), dtype=DT))
     torch.testing.assert_close(quat.to_matrix(q), R)
 
@@ -179,8 +180,6 @@ def test_gradcheck_log_exp():
     q_prev = _random_quats(4, 19)
     q_now = _random_quats(4, 22).requires_grad_(True)
     assert torch.autograd.gradcheck(lambda a: quat.angular_velocity(a, q_prev, 0.1), (q_now,))
-    R = quat.to_matrix(_random_quats(3, 20)).requires_grad_(True)
-    assert torch.autograd.gradcheck(quat.from_matrix, (R,))
 
 
 def test_log_gradient_finite_at_identity():
@@ -209,7 +208,5 @@ def test_dtype_preserved_and_shape_errors():
         quat.log(torch.zeros(3))
     with pytest.raises(ValueError):
         quat.exp(torch.zeros(2, 4))
-    with pytest.raises(ValueError):
-        quat.from_matrix(torch.zeros(2, 3, 4))
     with pytest.raises(ValueError):
         quat.rotate(q, torch.zeros(3, 4))

@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from torchdoor.rbf import RBFBasis, canonical_phase, phase_at_time
+from torchdoor.rbf import RBFBasis, canonical_phase
 
 DT = torch.float64
 
@@ -21,7 +21,7 @@ def test_canonical_phase_solves_eq18():
     assert (s[1:] < s[:-1]).all()
     # tau ds/dt = -alpha s  <=>  log s is linear in t with slope -alpha / tau
     t = torch.linspace(0, 2.5, T, dtype=DT)  # tau = 2.5 s
-    torch.testing.assert_close(phase_at_time(t, 2.5, alpha), s)
+    torch.testing.assert_close(torch.exp(-alpha * t / 2.5), s)
     ds = torch.diff(torch.log(s)) / torch.diff(t)
     torch.testing.assert_close(ds, torch.full_like(ds, -alpha / 2.5))
     assert canonical_phase(5, 1.0).dtype == torch.get_default_dtype()

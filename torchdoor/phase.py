@@ -13,42 +13,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-__all__ = ["auxiliary_phase", "pad_after", "phase_at_distance", "travelled_distance"]
-
-
-def travelled_distance(lin_speed: Tensor, ang_speed: Tensor, dt: float, gamma: float) -> Tensor:
-    """Cumulative distance ``nu(k) = sum_{i<=k} (|v(i)| + gamma |omega(i)|) dt``.
-
-    Parameters
-    ----------
-    lin_speed : Tensor, shape (B, T)
-        Translational TCP speed ``|v|`` in m/s (pass the norm of a velocity vector).
-    ang_speed : Tensor, shape (B, T)
-        Rotational speed ``|omega|`` in rad/s.
-    dt : float
-        Sampling interval in s (> 0).
-    gamma : float
-        Weight of the rotation, in m/rad (>= 0).
-
-    Returns
-    -------
-    Tensor, shape (B, T)
-        Nondecreasing distance in metres. The paper's formula omits ``dt`` (giving a sum of
-        speeds); including it makes ``nu`` a distance and independent of the sampling rate.
-        Only the ordering matters for the alignment, so both choices align identically as
-        long as they are used consistently.
-    """
-    if lin_speed.ndim != 2:
-        raise ValueError(f"lin_speed must have shape (B, T), got {tuple(lin_speed.shape)}")
-    if ang_speed.shape != lin_speed.shape:
-        raise ValueError(
-            f"ang_speed must have shape {tuple(lin_speed.shape)}, got {tuple(ang_speed.shape)}"
-        )
-    if not dt > 0:
-        raise ValueError(f"dt must be > 0, got {dt}")
-    if gamma < 0:
-        raise ValueError(f"gamma must be >= 0, got {gamma}")
-    return torch.cumsum((lin_speed.abs() + gamma * ang_speed.abs()) * dt, dim=-1)
+__all__ = ["auxiliary_phase", "pad_after", "phase_at_distance"]
 
 
 def phase_at_distance(nu: Tensor, nu_table: Tensor, s_table: Tensor) -> Tensor:

@@ -25,7 +25,6 @@ __all__ = [
     "angular_velocity",
     "conjugate",
     "exp",
-    "from_matrix",
     "from_xyzw",
     "identity",
     "log",
@@ -216,47 +215,6 @@ def to_matrix(q: Tensor) -> Tensor:
         1 - 2 * (xx + yy),
     )
     return torch.stack(rows, dim=-1).reshape(*q.shape[:-1], 3, 3)
-
-
-def from_matrix(R: Tensor) -> Tensor:
-    """Unit quaternions (..., 4) [w, x, y, z] with ``w >= 0`` from rotation matrices (..., 3, 3).
-
-    Uses Shepperd's method (the best-conditioned of four candidate formulas is picked per
-    batch element), vectorised with ``gather``.
-    """
-    if not isinstance(R, Tensor) or R.ndim < 2 or R.shape[-2:] != (3, 3):
-        shape = tuple(R.shape) if isinstance(R, Tensor) else type(R).__name__
-        raise ValueError(f"R must have shape (..., 3, 3), got {shape}")
-    m00, m01, m02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
-    m10, m11, m12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
-    m20, m21, m22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
-    # 4 * (w^2, x^2, y^2, z^2)
-    diag = torch.stack(
-        (
-            1 + m00 + m11 + m22,
-            1 + m00 - m11 - m22,
-            1 - m00 + m11 - m22,
-            1 - m00 - m11 + m22,
-        ),
-        dim=-1,
-    )
-    # candidate k: 4 * q_k * q  (rows: k = w, x, y, z)
-    cands = torch.stack(
-        (
-            torch.stack((diag[..., 0], m21 - m12, m02 - m20, m10 - m01), dim=-1),
-            torch.stack((m21 - m12, diag[..., 1], m10 + m01, m02 + m20), dim=-1),
-            torch.stack((m02 - m20, m10 + m01, diag[..., 2], m21 + m12), dim=-1),
-            torch.stack((m10 - m01, m02 + m20, m21 + m12, diag[..., 3]), dim=-1),
-        ),
-        dim=-2,
-    )
-    k = diag.argmax(dim=-1, keepdim=True)  # (..., 1)
-    idx = k.unsqueeze(-1).expand(*k.shape[:-1], 1, 4)
-    best = cands.gather(-2, idx).squeeze(-2)  # (..., 4), = 4 q_k q
-    scale = torch.sqrt(diag.gather(-1, k).clamp_min(torch.finfo(R.dtype).tiny))  # 2 |q_k|
-    q = best / (2.0 * scale)
-    q = q * torch.where(q[..., :1] < 0, -torch.ones_like(q[..., :1]), torch.ones_like(q[..., :1]))
-    return normalize(q)
 
 
 def rotate(q: Tensor, v: Tensor) -> Tensor:

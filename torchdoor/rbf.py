@@ -17,7 +17,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-__all__ = ["RBFBasis", "canonical_phase", "phase_at_time"]
+__all__ = ["RBFBasis", "canonical_phase"]
 
 
 def canonical_phase(
@@ -53,29 +53,6 @@ def canonical_phase(
     if not k.is_floating_point():
         k = k.to(torch.get_default_dtype())
     return torch.exp(-alpha_s * k / (n_samples - 1))
-
-
-def phase_at_time(t: Tensor, duration: float | Tensor, alpha_s: float) -> Tensor:
-    """Phase ``s(t) = exp(-alpha_s * t / duration)`` for arbitrary times.
-
-    Parameters
-    ----------
-    t : Tensor, shape (...)
-        Time since the start of the roll-out, in seconds (same unit as ``duration``).
-    duration : float or Tensor broadcastable to ``t``
-        Nominal roll-out duration ``tau`` in seconds (> 0).
-    alpha_s : float
-        Decay factor.
-
-    Returns
-    -------
-    Tensor, same shape as ``t`` (broadcast with ``duration``).
-    """
-    if not isinstance(t, Tensor):
-        raise TypeError("t must be a Tensor")
-    if not t.is_floating_point():
-        t = t.to(torch.get_default_dtype())
-    return torch.exp(-alpha_s * t / duration)
 
 
 class RBFBasis(torch.nn.Module):

@@ -28,6 +28,7 @@ from torchdoor.interface import (  # the simulator side of the interface, re-exp
     RolloutResult,
 )
 from torchdoor.kinematics import ArmKinematics, nullspace_projector
+from torchdoor.phase import pad_after
 from torchdoor.sim.world import World, approach_axis, inner_loop_law, step_worlds
 
 SAFE_SPEED_FRACTION = 0.9  # of each joint's speed limit
@@ -250,16 +251,10 @@ def run_rollouts(
 
     rec = {key: torch.from_numpy(val) for key, val in rec.items()}
     length = torch.from_numpy(length)
-    # pad every per-sample signal with its last recorded value
-    idx = torch.arange(T).unsqueeze(0)
-    last = (length - 1).clamp_min(0)
-    pad = idx >= length.unsqueeze(1)  # (K, T)
-    for key, val in rec.items():
-        gather_idx = last.view(K, *([1] * (val.ndim - 1))).expand(K, 1, *val.shape[2:])
-        last_val = val.gather(1, gather_idx)
-        mask = pad.view(K, T, *([1] * (val.ndim - 2)))
-        rec[key] = torch.where(mask, last_val.expand_as(val), val)
-    final_open = rec["opening"][torch.arange(K), last]
+    # pad every per-sample signal with its last recorded value (a world faulted before its first
+    # sample holds its first, as-yet-empty one)
+    rec = {key: pad_after(val, length.clamp_min(1)) for key, val in rec.items()}
+    final_open = rec["opening"][:, -1]
     return RolloutResult(
         **rec,
         length=length,
