@@ -7,7 +7,7 @@ import statistics
 
 import pytest
 
-from torchdoor.stats import mean_interval, miss_kind, percentile, wilson
+from torchdoor.stats import markdown_table, mean_interval, miss_kind, percentile, wilson
 
 
 def test_wilson_matches_published_values() -> None:
@@ -44,3 +44,8 @@ def test_miss_kinds() -> None:
     assert miss_kind(None, [False, True, False], [True, True, True]) == "learned, lost"
     assert miss_kind(None, [False, False], [False, True]) == "opened, not learned"
     assert miss_kind(None, [False, False], [False, False]) == "never opened"
+
+
+def test_markdown_table_rows_and_rule():
+    table = markdown_table(["a", "b"], [[1, "x"], ["–", 2.5]])
+    assert table.splitlines() == ["| a | b |", "|---|---|", "| 1 | x |", "| – | 2.5 |"]

@@ -33,6 +33,7 @@ from torchdoor.learner import DEFAULT_CONFIG, Config, CycleRecord, Learner, load
 from torchdoor.sim.batched import BatchedSimulator, SharedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
+from torchdoor.stats import markdown_table, miss_kind
 from torchdoor.storage import atomic_save, atomic_write_text, load_tensors, provenance
 
 log = logging.getLogger("torchdoor")
@@ -51,8 +52,6 @@ def summarize(
     learner: Learner, task: TaskSpec, seed: int, wall_time: float, n_workers: int
 ) -> dict[str, Any]:
     """The run's summary: success rate, roll-outs to learn per experiment, timings."""
-    from torchdoor.stats import miss_kind
-
     rtl = learner.rollouts_to_learn()
     learned = [r for r in rtl if r is not None]
     t = torch.tensor(learned, dtype=torch.float64) if learned else torch.zeros(0)
@@ -393,10 +392,7 @@ def format_table(summary: dict[str, Any]) -> str:
         ("roll-outs to learn (mean ± std)", rtl),
         ("wall time", f"{summary['wall_time_s']:.1f} s"),
     ]
-    w = max(len(r[0]) for r in rows)
-    lines = [f"| {'metric'.ljust(w)} | value |", f"|{'-' * (w + 2)}|-------|"]
-    lines += [f"| {k.ljust(w)} | {v} |" for k, v in rows]
-    return "\n".join(lines)
+    return markdown_table(["metric", "value"], rows)
 
 
 def build_parser() -> argparse.ArgumentParser:

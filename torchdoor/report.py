@@ -44,7 +44,7 @@ import torch
 from torchdoor import monitor
 from torchdoor.config import ConfigError
 from torchdoor.learner import DEFAULT_CONFIG, Config
-from torchdoor.stats import MISS_KINDS, mean_interval, percentile, wilson
+from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
 from torchdoor.storage import load_tensors
 from torchdoor.sweep import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
 
@@ -84,12 +84,9 @@ def task_rows(summaries: dict[str, list[dict[str, Any]]], R: int) -> list[dict[s
 
 
 def markdown(rows: list[dict[str, Any]], R: int) -> str:
-    head = (
-        "| task | learned | 95 % CI | roll-outs to learn (95 % CI) | p90 | paper | never opened"
-        " | opened, not learned | learned, lost | faults | time |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|"
-    )
-    lines = [head]
+    head = ["task", "learned", "95 % CI", "roll-outs to learn (95 % CI)", "p90", "paper",
+            "never opened", "opened, not learned", "learned, lost", "faults", "time"]  # fmt: skip
+    cells = []
     for r in rows:
         lo, hi = r["learned_ci95"]
         m = r["mean_rollouts_to_learn"]
@@ -99,14 +96,20 @@ def markdown(rows: list[dict[str, Any]], R: int) -> str:
         base = Path(r["task"]).stem
         paper = PAPER.get(base, PAPER_DEFAULT)
         miss = r["misses"]
-        lines.append(
-            f"| {base} | {r['learned']}/{r['experiments']} | {100 * lo:.0f}–{100 * hi:.0f} % "
-            f"| {rtl} | {f'{p90:.0f}' if p90 is not None else f'>{R}'} "
-            f"| {paper[0]} / ~{paper[1]:.0f} | {miss['never opened']} "
-            f"| {miss['opened, not learned']} | {miss['learned, lost']} "
-            f"| {r['exploration_faults']} | {r['wall_time_s'] / 60:.1f} min |"
+        cells.append(
+            [
+                base,
+                f"{r['learned']}/{r['experiments']}",
+                f"{100 * lo:.0f}–{100 * hi:.0f} %",
+                rtl,
+                f"{p90:.0f}" if p90 is not None else f">{R}",
+                f"{paper[0]} / ~{paper[1]:.0f}",
+                *(miss[kind] for kind in MISS_KINDS),
+                r["exploration_faults"],
+                f"{r['wall_time_s'] / 60:.1f} min",
+            ]
         )
-    return "\n".join(lines)
+    return markdown_table(head, cells)
 
 
 def learned_fraction_figure(summaries: dict[str, list[dict[str, Any]]], R: int, path: Path):

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from torchdoor.config import ConfigError, load_yaml
+from torchdoor.stats import markdown_table
 
 DISTRIBUTIONS = ("uniform", "loguniform", "choice", "randint")
 
@@ -207,21 +208,17 @@ def _write(rows: list[dict[str, Any]], keys: list[str], out: Path) -> None:
         w.writeheader()
         w.writerows(rows)
     head = [*keys, "worst-task success", "mean roll-outs", "tasks", "status"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    cells = []
     for r in rows:
         vals = [f"{r[k]:.4g}" if isinstance(r.get(k), float) else str(r.get(k)) for k in keys]
         ws, mr = r.get("worst_success"), r.get("mean_rollouts_to_learn")
-        lines.append(
-            "| "
-            + " | ".join(
-                [
-                    *vals,
-                    "–" if ws is None else f"{100 * ws:.0f} %",
-                    "–" if mr is None or not math.isfinite(mr) else f"{mr:.2f}",
-                    str(r.get("tasks_done", "–")),
-                    r["status"],
-                ]
-            )
-            + " |"
+        cells.append(
+            [
+                *vals,
+                "–" if ws is None else f"{100 * ws:.0f} %",
+                "–" if mr is None or not math.isfinite(mr) else f"{mr:.2f}",
+                r.get("tasks_done", "–"),
+                r["status"],
+            ]
         )
-    (out / "search.md").write_text("\n".join(lines) + "\n")
+    (out / "search.md").write_text(markdown_table(head, cells) + "\n")

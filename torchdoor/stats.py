@@ -7,7 +7,8 @@ over seeds with these.
 * :func:`mean_interval` — 95 % Student-t interval of a mean;
 * :func:`percentile` — linear-interpolation percentile;
 * :func:`miss_kind` — what became of one experiment: ``learned``, ``never opened``,
-  ``opened, not learned`` or ``learned, lost``.
+  ``opened, not learned`` or ``learned, lost``;
+* :func:`markdown_table` — the one table writer of the reports and the CLIs.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import math
 import statistics
 from collections.abc import Sequence
 
-__all__ = ["MISS_KINDS", "mean_interval", "miss_kind", "percentile", "wilson"]
+__all__ = ["MISS_KINDS", "markdown_table", "mean_interval", "miss_kind", "percentile", "wilson"]
 
 MISS_KINDS = ("never opened", "opened, not learned", "learned, lost")
 
@@ -86,3 +87,10 @@ def miss_kind(
     if any(explore_success):
         return "opened, not learned"
     return "never opened"
+
+
+def markdown_table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    """A GitHub markdown table: one header row, a rule, one line per row (cells as ``str``)."""
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)

@@ -51,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from torchdoor.config import ConfigError
-from torchdoor.stats import mean_interval, wilson
+from torchdoor.stats import markdown_table, mean_interval, wilson
 
 RESULT_FIELDS = [
     "success_rate",
@@ -335,10 +335,7 @@ def aggregate(results: list[TrialResult], keys: list[str]) -> str:
     cells: dict[tuple[str, str], list[TrialResult]] = {}
     for r in results:
         cells.setdefault((setting(r), r.trial.task_name), []).append(r)
-    lines = [
-        "| setting | task | trials | learned | 95 % CI | roll-outs to learn (95 % CI) | failed |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    table = []
     worst: dict[str, tuple[float, float, str]] = {}
     for (sett, task), rs in cells.items():
         ok = [r for r in rs if r.status != "failed"]
@@ -351,21 +348,19 @@ def aggregate(results: list[TrialResult], keys: list[str]) -> str:
         ci = f" ({mlo:.2f}–{mhi:.2f})" if len(learned) > 1 else ""
         share = f"{100 * lo:.0f}–{100 * hi:.0f} %" if n else "–"
         mean = f"{m:.2f}{ci}" if learned else "–"
-        lines.append(
-            f"| {sett} | {task} | {len(rs)} | {k}/{n} | {share} | {mean} | {len(rs) - len(ok)} |"
-        )
+        table.append([sett, task, len(rs), f"{k}/{n}", share, mean, len(rs) - len(ok)])
         frac = k / n if n else 0.0
         cur = worst.get(sett)
         if cur is None or (frac, -m) < (cur[0], -cur[1]):
             worst[sett] = (frac, m, task)
-    lines += [
-        "",
-        "| setting | worst task | learned | mean roll-outs to learn |",
-        "|---|---|---|---|",
+    head = ["setting", "task", "trials", "learned", "95 % CI", "roll-outs to learn (95 % CI)",
+            "failed"]  # fmt: skip
+    worst_rows = [
+        [sett, task, f"{100 * frac:.0f} %", f"{m:.2f}".replace("nan", "–")]
+        for sett, (frac, m, task) in worst.items()
     ]
-    for sett, (frac, m, task) in worst.items():
-        lines.append(f"| {sett} | {task} | {100 * frac:.0f} % | {m:.2f} |".replace("nan", "–"))
-    return "\n".join(lines) + "\n"
+    worst_head = ["setting", "worst task", "learned", "mean roll-outs to learn"]
+    return markdown_table(head, table) + "\n\n" + markdown_table(worst_head, worst_rows) + "\n"
 
 
 # ---------------------------------------------------------------------------- CLI
