@@ -67,3 +67,47 @@ def test_library_modules_do_not_import_command_line_modules() -> None:
         if bad:
             offenders[module] = sorted(bad)
     assert offenders == {}
+
+
+# each library module's layer and the layers it may import from (applications may import any)
+BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats"}
+MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "kinematics",
+                                    "controller")}  # fmt: skip
+INTERFACE = {"torchdoor.interface"}
+LEARNER = {"torchdoor.agent", "torchdoor.learner"}
+MAY_IMPORT = {
+    "base": BASE,
+    "maths": BASE | MATHS,
+    "interface": BASE | MATHS | INTERFACE,
+    "learner": BASE | MATHS | INTERFACE | LEARNER,
+    "sim": BASE | MATHS | INTERFACE | {"torchdoor.agent"},  # + torchdoor.sim.*
+}
+
+
+def _layer(module: str) -> str | None:
+    if module.startswith("torchdoor.sim"):
+        return "sim"
+    for name, group in (("base", BASE), ("maths", MATHS), ("interface", INTERFACE),
+                        ("learner", LEARNER)):  # fmt: skip
+        if module in group:
+            return name
+    return None  # an application (learn, replay, report, sweep, search, envs, monitor)
+
+
+def test_layers_point_down() -> None:
+    """maths <- interface <- agent/learner and sim <- applications; the learner never sees sim."""
+    offenders = {}
+    for path in PACKAGE.rglob("*.py"):
+        module = "torchdoor." + ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
+        module = module.removesuffix(".__init__")
+        layer = _layer(module)
+        if layer is None:
+            continue
+        ours = {m for m in _imports(path) if m == "torchdoor" or m.startswith("torchdoor.")}
+        allowed = MAY_IMPORT[layer]
+        bad = {m for m in ours if m not in allowed and not (layer == "sim" and m.startswith(
+            "torchdoor.sim"))}  # fmt: skip
+        if bad:
+            offenders[module] = sorted(bad)
+    assert offenders == {}
+    assert _layer("torchdoor.learn") is None and _layer("torchdoor.sim.world") == "sim"

@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Literal
 
 import torch
 from torch import Tensor
 
 from torchdoor.config import require
 from torchdoor.controller import clip_norm
+from torchdoor.interface import RolloutPlan  # re-exported: the agent runs one
 from torchdoor.phase import auxiliary_phase, phase_at_distance
 from torchdoor.rbf import RBFBasis
 
@@ -110,52 +111,6 @@ class PolicyConfig:
 
     def basis(self) -> RBFBasis:
         return RBFBasis(self.n_kernels, self.alpha_s, self.width_factor, self.scale_by_phase)
-
-
-@dataclass
-class RolloutPlan:
-    """What one roll-out of K worlds needs from the learner (all tensors, float32, CPU).
-
-    Attributes:
-        weights: policy weights (K, D, M), D = 3 (forces) or 6 (forces and torques).
-        time_noise: noise added to the learned wrench at each learning sample (K, D, T), N.
-        weight_noise: noise added to the weights for the whole roll-out (K, D, M), N.
-        nu_table, s_table: the importance sampler's distance -> phase functions (K, L, T).
-        terminal_cost: their terminal costs (K, L), > 0 where valid.
-        valid: which sampler entries hold a roll-out (K, L) bool.
-        greedy: learned wrench only (no controller, no noise).
-        rollout_index: learning-cycle index (for the record only).
-        clock: (K,) bool or None: worlds whose travelled distance nu advances by
-            ``time_speed`` alone, whatever the tool does, so that the phase follows the tables
-            in time (the elite replay on its own clock, ``LearnerConfig.elite_clock``).
-    """
-
-    weights: Tensor
-    time_noise: Tensor
-    weight_noise: Tensor
-    nu_table: Tensor
-    s_table: Tensor
-    terminal_cost: Tensor
-    valid: Tensor
-    greedy: bool = False
-    rollout_index: int = 0
-    clock: Tensor | None = None
-
-    @property
-    def n_worlds(self) -> int:
-        return int(self.weights.shape[0])
-
-    TENSOR_FIELDS: ClassVar[tuple[str, ...]] = (
-        "weights", "time_noise", "weight_noise", "nu_table", "s_table", "terminal_cost", "valid"
-    )  # fmt: skip
-
-    def select(self, idx: slice | list[int] | Tensor) -> RolloutPlan:
-        """The plan for a subset of the worlds (e.g. one worker's share)."""
-        tensors = {f: getattr(self, f)[idx] for f in self.TENSOR_FIELDS}
-        clock = None if self.clock is None else self.clock[idx]
-        return RolloutPlan(
-            **tensors, greedy=self.greedy, rollout_index=self.rollout_index, clock=clock
-        )
 
 
 def across(wrench: Tensor, normal: Tensor, keep_pull: bool = False) -> Tensor:

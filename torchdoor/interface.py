@@ -2,8 +2,8 @@
 
 What a learner hands a simulator and gets back, and the settings both sides read:
 
-* :class:`torchdoor.agent.RolloutPlan` (in :mod:`torchdoor.agent`, re-exported here) — the
-  policy weights, noise and phase tables of one learning cycle, (K, D, M) tensors;
+* :class:`RolloutPlan` — the policy weights, noise and phase tables of one learning cycle,
+  (K, D, M) tensors;
 * :class:`RolloutResult` — the recorded signals of K roll-outs at the learning rate, (K, T, ...);
 * :class:`RolloutConfig` — timing and safety limits of a roll-out; :class:`PhysicsSettings` —
   the simulator's step, solver and grasp settings;
@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
 from torch import Tensor
 
-from torchdoor.agent import RolloutPlan
 from torchdoor.config import require
 
 FLANGE_INERTIA = 8.8e-5  # kg m^2: the URDF's last link (a 0.11 kg flange) about its axis
@@ -35,6 +35,48 @@ FAULT_NAMES = {
     FAULT_JOINT_LIMIT: "joint limit reached",
     FAULT_GRASP: "grasp slipped",
 }
+
+
+@dataclass
+class RolloutPlan:
+    """What one roll-out of K worlds needs from the learner (all tensors, float32, CPU).
+
+    Attributes:
+        weights: policy weights (K, D, M), D = 3 (forces) or 6 (forces and torques).
+        time_noise: noise added to the learned wrench at each learning sample (K, D, T), N.
+        weight_noise: noise added to the weights for the whole roll-out (K, D, M), N.
+        nu_table, s_table: the importance sampler's distance -> phase functions (K, L, T).
+        terminal_cost: their terminal costs (K, L), > 0 where valid.
+        valid: which sampler entries hold a roll-out (K, L) bool.
+        greedy: learned wrench only (no controller, no noise).
+        clock: (K,) bool or None: worlds whose travelled distance nu advances by
+            ``time_speed`` alone, whatever the tool does, so that the phase follows the tables
+            in time (the elite replay on its own clock, ``LearnerConfig.elite_clock``).
+    """
+
+    weights: Tensor
+    time_noise: Tensor
+    weight_noise: Tensor
+    nu_table: Tensor
+    s_table: Tensor
+    terminal_cost: Tensor
+    valid: Tensor
+    greedy: bool = False
+    clock: Tensor | None = None
+
+    @property
+    def n_worlds(self) -> int:
+        return int(self.weights.shape[0])
+
+    TENSOR_FIELDS: ClassVar[tuple[str, ...]] = (
+        "weights", "time_noise", "weight_noise", "nu_table", "s_table", "terminal_cost", "valid"
+    )  # fmt: skip
+
+    def select(self, idx: slice | list[int] | Tensor) -> RolloutPlan:
+        """The plan for a subset of the worlds (e.g. one worker's share)."""
+        tensors = {f: getattr(self, f)[idx] for f in self.TENSOR_FIELDS}
+        clock = None if self.clock is None else self.clock[idx]
+        return RolloutPlan(**tensors, greedy=self.greedy, clock=clock)
 
 
 @dataclass(frozen=True)

@@ -32,8 +32,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from torchdoor.agent import PolicyConfig, RolloutPlan
+from torchdoor.agent import PolicyConfig
 from torchdoor.controller import ControllerConfig
+from torchdoor.interface import RolloutPlan
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec
 from torchdoor.sim.world import PhysicsSettings, World
@@ -103,7 +104,7 @@ class _LocalShare:
             w.close()
 
 
-def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int, worker_id: int) -> None:
+def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int) -> None:
     """Worker process: build K worlds, then answer ``("run", plan)`` until ``("stop",)``."""
     torch.set_num_threads(1)
     try:
@@ -155,7 +156,7 @@ class _Worker:
         self.conn = parent
         self.proc = self.ctx.Process(
             target=_worker_main,
-            args=(child, self.setup, self.n_worlds, self.worker_id),
+            args=(child, self.setup, self.n_worlds),
             daemon=True,
             name=f"torchdoor-sim-{self.worker_id}",
         )

@@ -108,20 +108,14 @@ def mechanism_urdf(task: TaskSpec) -> str:
     return "".join(parts)
 
 
-def write_mechanism_urdf(task: TaskSpec, directory: str | Path | None = None) -> Path:
-    """Write :func:`mechanism_urdf` to a file (PyBullet loads URDF from paths only).
-
-    Without ``directory`` the file goes to a shared cache folder under the system's temporary
-    directory, named by a hash of its text, so that many worlds and processes reuse one file.
-    """
+def write_mechanism_urdf(task: TaskSpec) -> Path:
+    """Write :func:`mechanism_urdf` to a file (PyBullet loads URDF from paths only): a shared
+    cache folder under the system's temporary directory, the file named by a hash of its text, so
+    that many worlds and processes reuse one file."""
     text = mechanism_urdf(task)
-    if directory is None:
-        folder = Path(tempfile.gettempdir()) / "torchdoor-urdf"
-        name = f"{task.name}-{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
-    else:
-        folder, name = Path(directory), f"{task.name}.urdf"
+    folder = Path(tempfile.gettempdir()) / "torchdoor-urdf"
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / name
+    path = folder / f"{task.name}-{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
     if not path.is_file() or path.read_text() != text:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)

@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
+from torchdoor.agent import Agent, PolicyConfig
 from torchdoor.controller import ControllerConfig, OuterLoop, joint_torque
 from torchdoor.interface import (  # the simulator side of the interface, re-exported
     FAULT_GRASP,
@@ -25,6 +25,7 @@ from torchdoor.interface import (  # the simulator side of the interface, re-exp
     FAULT_NONFINITE,
     FAULT_VELOCITY,
     RolloutConfig,
+    RolloutPlan,
     RolloutResult,
 )
 from torchdoor.kinematics import ArmKinematics, nullspace_projector

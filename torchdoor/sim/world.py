@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -80,7 +79,6 @@ class World:
     Args:
         task: the mechanism.
         physics: PyBullet settings.
-        urdf_dir: where to write the mechanism URDF (a temporary folder if ``None``).
         gui: open the PyBullet GUI instead of ``DIRECT``.
         grasp_margin: when the rest-pose grasp is good enough (see :meth:`find_grasp`).
         dt: simulation step (s): the inner loop's ``RolloutConfig.dt``.
@@ -94,7 +92,6 @@ class World:
         self,
         task: TaskSpec,
         physics: PhysicsSettings | None = None,
-        urdf_dir: str | Path | None = None,
         gui: bool = False,
         grasp_margin: grasp.GraspMarginSpec | None = None,
         dt: float = RolloutConfig.dt,
@@ -105,7 +102,7 @@ class World:
         self.physics = physics or PhysicsSettings()
         self.dt = dt
         self._gui = gui
-        self._urdf_path = write_mechanism_urdf(task, urdf_dir)
+        self._urdf_path = write_mechanism_urdf(task)
         self._connect()
         self.q_grasp = self.find_grasp()
         self.time = 0.0
