@@ -48,6 +48,7 @@ from torchdoor.learner import DEFAULT_CONFIG, Config, Learner, load_config
 from torchdoor.sim.batched import BatchedSimulator, SimSetup
 from torchdoor.sim.rollout import FAULT_NONE
 from torchdoor.sim.task import TaskSpec, load_task
+from torchdoor.stats import learned_after, markdown_table
 
 METHODS: tuple[str, ...] = (
     "torchdoor",
@@ -82,16 +83,6 @@ class SeedResult:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-def learned_after(evaluations: Sequence[tuple[int, bool]]) -> int | None:
-    """Episode count of the first evaluation of the final all-success streak (None if none)."""
-    first: int | None = None
-    for episodes, ok in reversed(list(evaluations)):
-        if not ok:
-            break
-        first = episodes
-    return first
 
 
 def _task(task: str | Path | TaskSpec) -> TaskSpec:
@@ -443,20 +434,21 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
         "learned vs torchdoor",
         "wall s / seed",
     ]
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    cells = []
     for r in rows:
-        cells = [
-            r["task"],
-            r["method"],
-            r["budget"],
-            f"{r['n_success']}/{r['n_seeds']} ({100 * r['success_rate']:.0f} %)",
-            r["first_success"],
-            r["learned"],
-            r["ratio"],
-            f"{r['wall_s_per_seed']:.1f}",
-        ]
-        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
-    return "\n".join(lines)
+        cells.append(
+            [
+                r["task"],
+                r["method"],
+                r["budget"],
+                f"{r['n_success']}/{r['n_seeds']} ({100 * r['success_rate']:.0f} %)",
+                r["first_success"],
+                r["learned"],
+                r["ratio"],
+                f"{r['wall_s_per_seed']:.1f}",
+            ]
+        )
+    return markdown_table(head, cells)
 
 
 __all__ = [
@@ -464,7 +456,6 @@ __all__ = [
     "OVERRIDES",
     "SeedResult",
     "format_table",
-    "learned_after",
     "median_iqr",
     "quantile",
     "run_cmaes",

@@ -13,7 +13,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from baselines_methods import (
     SeedResult,
     format_table,
-    learned_after,
     median_iqr,
     quantile,
     run_cmaes,
@@ -24,6 +23,7 @@ from baselines_methods import (
 
 from torchdoor.learner import Config
 from torchdoor.sim.rollout import RolloutConfig
+from torchdoor.stats import learned_after
 
 SHORT = Config(rollout=RolloutConfig(episode_length=1.0))  # 1 s roll-outs: 20 outer steps
 

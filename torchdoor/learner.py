@@ -19,7 +19,7 @@ from typing import Any, Literal, Protocol
 import torch
 from torch import Tensor
 
-from torchdoor.agent import PolicyConfig, RolloutPlan
+from torchdoor.agent import PolicyConfig
 from torchdoor.config import apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
 from torchdoor.costs import CostConfig, rollout_costs
@@ -28,10 +28,12 @@ from torchdoor.interface import (
     FLANGE_INERTIA,
     PhysicsSettings,
     RolloutConfig,
+    RolloutPlan,
     RolloutResult,
 )
 from torchdoor.paths import CONFIGS_DIR
 from torchdoor.pi2 import PI2, ImportanceSampler, NoiseSchedule, episodic_weights
+from torchdoor.stats import learned_after
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ class LearnerConfig:
             of dropping up to ``grow_max``-fold the moment it first worked).
         noise: ``weights`` (one Gaussian draw per kernel and roll-out: smooth in time) or
             ``time`` (a fresh draw each learning sample, as in Algorithm 1 lines 10–11).
-        h: PI² eliteness.
+        h: PI² eliteness (dimensionless): exp(-h (S - min S) / (max S - min S)).
         update: ``per_step`` (PI² with cost-to-go) or ``episodic`` (PI^BB on total cost).
         time_weighting: PI²'s (T - k) weighting of the per-step updates.
         encode: how a roll-out's applied wrench becomes RBF weights (19). ``time``: fit it on
@@ -338,7 +340,6 @@ class Learner:
             terminal_cost=self._phase_costs(),
             valid=s.valid.clone(),
             greedy=True,
-            rollout_index=self.rollout_index,
         )
 
     def _phase_costs(self) -> Tensor:
@@ -550,17 +551,7 @@ class Learner:
     def rollouts_to_learn(self) -> list[int | None]:
         """Per experiment: the roll-out count after which every greedy evaluation succeeded."""
         idx, mat = self.greedy_success_matrix()
-        out: list[int | None] = []
-        for e in range(self.E):
-            col = mat[:, e].tolist() if len(idx) else []
-            first: int | None = None
-            for j in range(len(col) - 1, -1, -1):
-                if col[j]:
-                    first = idx[j]
-                else:
-                    break
-            out.append(first)
-        return out
+        return [learned_after(zip(idx, mat[:, e].tolist(), strict=True)) for e in range(self.E)]
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -606,7 +597,7 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
             none if a.clock is None else a.clock,
             none if b.clock is None else b.clock,
         )
-    return RolloutPlan(**tensors, greedy=True, rollout_index=b.rollout_index, clock=clock)
+    return RolloutPlan(**tensors, greedy=True, clock=clock)
 
 
 def _on_own_clock(plan: RolloutPlan, rows: Tensor, phase: Tensor, config: Config) -> RolloutPlan:

@@ -8,6 +8,8 @@ over seeds with these.
 * :func:`percentile` — linear-interpolation percentile;
 * :func:`miss_kind` — what became of one experiment: ``learned``, ``never opened``,
   ``opened, not learned`` or ``learned, lost``;
+* :func:`learned_after` — roll-outs to learn: where the final all-success streak of an
+  experiment's greedy evaluations began;
 * :func:`markdown_table` — the one table writer of the reports and the CLIs.
 """
 
@@ -17,7 +19,15 @@ import math
 import statistics
 from collections.abc import Sequence
 
-__all__ = ["MISS_KINDS", "markdown_table", "mean_interval", "miss_kind", "percentile", "wilson"]
+__all__ = [
+    "MISS_KINDS",
+    "learned_after",
+    "markdown_table",
+    "mean_interval",
+    "miss_kind",
+    "percentile",
+    "wilson",
+]
 
 MISS_KINDS = ("never opened", "opened, not learned", "learned, lost")
 
@@ -87,6 +97,18 @@ def miss_kind(
     if any(explore_success):
         return "opened, not learned"
     return "never opened"
+
+
+def learned_after(evaluations: Sequence[tuple[int, bool]]) -> int | None:
+    """The count (roll-outs or episodes) at the first evaluation of the final all-success streak
+    of ``(count, success)`` pairs in order: "learned and stayed learned" (None if the last
+    evaluation failed or there is none)."""
+    first: int | None = None
+    for count, ok in reversed(list(evaluations)):
+        if not ok:
+            break
+        first = count
+    return first
 
 
 def markdown_table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
