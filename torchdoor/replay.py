@@ -19,15 +19,14 @@ from pathlib import Path
 import pybullet as pb
 import torch
 
-from torchdoor.agent import RolloutPlan
 from torchdoor.config import ConfigError, from_mapping
+from torchdoor.interface import RolloutPlan
 from torchdoor.kinematics import ArmKinematics
 from torchdoor.learner import Config
-from torchdoor.pi2 import ImportanceSampler
 from torchdoor.sim.rollout import RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec
 from torchdoor.sim.world import World
-from torchdoor.storage import load_tensors
+from torchdoor.storage import POLICY_FORMAT, load_tensors
 
 
 def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
@@ -36,35 +35,27 @@ def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
     if not path.is_file():
         raise ConfigError("no policy.pt here (run python -m torchdoor.learn first)", source=path)
     data = load_tensors(path)
+    if not isinstance(data, dict) or data.get("format") != POLICY_FORMAT:
+        found = data.get("format", "no format") if isinstance(data, dict) else type(data).__name__
+        raise ConfigError(
+            f"{found!r}: this torchdoor replays {POLICY_FORMAT} files (learn the policy again)",
+            source=path,
+        )
     task = from_mapping(TaskSpec, data["task"], source=f"{path}:task")
     config = from_mapping(Config, data["config"], source=f"{path}:config")
     return data, task, config
 
 
 def greedy_plan(data: dict, config: Config, experiment: int) -> RolloutPlan:
-    """The greedy plan of one experiment: its policy weights and the phase tables it uses."""
+    """The greedy plan of one experiment: its policy weights and the phase tables the learner
+    evaluated it with (``Learner.policy_plan``, saved in ``policy.pt``)."""
     w = data["weights"]
     E, D, M = w.shape
     if not 0 <= experiment < E:
         raise ConfigError(f"must be in 0..{E - 1}", source="--experiment")
     T = config.rollout.n_learn
     e = slice(experiment, experiment + 1)
-    if "phase_tables" in data:  # policy/2: the tables the policy was evaluated with
-        tables = {k: v[e].clone() for k, v in data["phase_tables"].items()}
-    else:  # policy/1: the sampler's tables
-        sampler = ImportanceSampler(
-            E, config.learner.sampler_size, D, M, T, extras={"distance": (T,), "phase": (T,)}
-        )
-        sampler.load_state_dict(data["sampler"])
-        valid = sampler.valid[e]
-        tables = {
-            "nu_table": sampler.extras["distance"][e].clone(),
-            "s_table": sampler.extras["phase"][e].clone(),
-            "terminal_cost": torch.where(
-                valid, sampler.terminal_cost[e], torch.ones_like(valid, dtype=torch.float32)
-            ),
-            "valid": valid.clone(),
-        }
+    tables = {k: v[e].clone() for k, v in data["phase_tables"].items()}
     return RolloutPlan(
         weights=w[e].clone(),
         time_noise=torch.zeros(1, D, T),

@@ -17,6 +17,8 @@ import torch
 
 from torchdoor.config import ConfigError
 
+POLICY_FORMAT = "torchdoor.policy/2"  # weights, phase tables, sampler, task, config, provenance
+
 
 def atomic_save(obj: Any, path: Path) -> None:
     """``torch.save`` to ``path`` through a temporary file: readers never see half a file."""
@@ -38,16 +40,25 @@ def provenance() -> dict[str, str | None]:
 
     from torchdoor import __version__
 
+    package = Path(__file__).resolve().parent
     commit: str | None = None
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
+            ["git", "rev-parse", "--show-toplevel", "HEAD"],
+            cwd=package,
             capture_output=True,
             text=True,
             timeout=5,
         )
-        commit = out.stdout.strip() or None if out.returncode == 0 else None
+        lines = out.stdout.split()
+        # only torchdoor's own checkout: an installed copy inside some other repository
+        # (a virtual environment in a project folder) has no commit of torchdoor's
+        if (
+            out.returncode == 0
+            and len(lines) == 2
+            and Path(lines[0]).resolve() / "torchdoor" == package
+        ):
+            commit = lines[1]
     except (OSError, subprocess.SubprocessError):
         commit = None
     return {"torchdoor_version": __version__, "git_commit": commit}
@@ -64,6 +75,11 @@ def load_tensors(path: Path) -> Any:
             f"could run code when loaded ({first})",
             source=path,
         ) from None
+    except (RuntimeError, EOFError, ValueError, KeyError) as exc:  # truncated, not a torch file
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(
+            f"cannot be read: truncated or not a torchdoor file ({first})", source=path
+        ) from None
 
 
-__all__ = ["atomic_save", "atomic_write_text", "load_tensors", "provenance"]
+__all__ = ["POLICY_FORMAT", "atomic_save", "atomic_write_text", "load_tensors", "provenance"]
