@@ -192,3 +192,12 @@ def test_env_inner_loop_has_the_rollouts_speed_guard() -> None:
     finally:
         env.close()
         off.close()
+
+
+def test_episode_length_defaults_to_the_configs() -> None:
+    from torchdoor.learner import load_config
+
+    cfg = load_config(overrides=["rollout.episode_length=1.5"])
+    env = DoorEnv("door", config=cfg)
+    assert env.episode_length == 1.5 and env.max_steps == 30
+    env.close()

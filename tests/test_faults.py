@@ -271,3 +271,39 @@ def test_fault_codes_name_the_first_fault_in_order() -> None:
         FAULT_NONFINITE,
         FAULT_NONE,
     ]
+
+
+@pytest.mark.parametrize("cut_at", [3, 6], ids=["right-after", "later"])
+def test_resume_after_a_faulted_rollout_is_exact(
+    task: TaskSpec,
+    nan_world: NanInjector,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    cut_at: int,
+) -> None:
+    """Roll-out 1 faults (a NaN state in world 0); the run is cut at simulator call ``cut_at``
+    (the 2nd or 3rd cycle) and resumed: the summary and weights equal the uninterrupted run's,
+    so a world that faulted carries nothing of it into later roll-outs."""
+    straight = run(task, _config(4), E, 0, 0, tmp_path / "a", progress=False, tensorboard=False)
+    assert nan_world.injected == 1 and straight.summary["exploration_faults"] >= 1
+    nan_world.budget, nan_world.target = 1, None
+    original, calls = BatchedSimulator.run, {"n": 0}
+
+    def cutting(self, plan):  # type: ignore[no-untyped-def]
+        calls["n"] += 1
+        if calls["n"] == cut_at:
+            raise KeyboardInterrupt
+        return original(self, plan)
+
+    monkeypatch.setattr(BatchedSimulator, "run", cutting)
+    with pytest.raises(KeyboardInterrupt):
+        run(task, _config(4), E, 0, 0, tmp_path / "b", progress=False, tensorboard=False)
+    monkeypatch.setattr(BatchedSimulator, "run", original)
+    assert nan_world.injected == 2  # the cut run faulted the same way before its cut
+    resumed = run(
+        task, _config(4), E, 0, 0, tmp_path / "b", resume=True, progress=False, tensorboard=False
+    )
+    a, b = dict(straight.summary), dict(resumed.summary)
+    a.pop("wall_time_s"), b.pop("wall_time_s")
+    assert a == b
+    assert torch.equal(straight.learner.weights, resumed.learner.weights)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 
 from torchdoor.learn import load_config, main, run
 from torchdoor.sim.task import load_task
@@ -117,6 +118,18 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     # one TensorBoard run: the HParams summaries sit in the run's own events (no nested run)
     assert [p.name for p in out.iterdir() if p.is_dir()] == []
     assert set(acc.PluginTagToContent("hparams")) >= {"_hparams_/experiment"}
+    # Custom Scalars: a 10-90 % band of the terminal cost, one chart per per-experiment signal
+    from tensorboard.plugins.custom_scalar import layout_pb2
+
+    (config,) = acc.Tensors("custom_scalars__config__")
+    layout = layout_pb2.Layout.FromString(config.tensor_proto.string_val[0])
+    charts = {c.title: c for cat in layout.category for c in cat.chart}
+    band = charts["terminal cost over experiments (median, 10-90 %)"].margin.series[0]
+    assert {band.value, band.lower, band.upper} <= set(tags)
+    import re
+
+    pattern = charts["terminal_cost"].multiline.tag[0]
+    assert sum(bool(re.search(pattern, t)) for t in tags) == 2  # e00 and e01
     assert "figures/terminal_cost" in acc.Tags()["images"]
     assert (out / "fig2_terminal_cost.png").stat().st_size > 0
     assert (out / "fig4_force_profiles.png").stat().st_size > 0
@@ -269,14 +282,24 @@ def test_unwritable_logdir_exits_2_naming_it(
     assert len(err.splitlines()) == 1 and where in err and "cannot write" in err
 
 
-def test_a_runs_config_yaml_is_a_valid_config(tmp_path: Path) -> None:
-    """``--config RUN/config.yaml`` repeats the run's settings exactly."""
+def test_a_runs_config_yaml_repeats_the_run(tmp_path: Path) -> None:
+    """``--config RUN/config.yaml`` repeats the run: its settings, task, experiments, seed and
+    workers, and the same results."""
     out = tmp_path / "run"
-    args = ["--experiments", "1", "--rollouts", "1", "--workers", "0", "--no-progress"]
+    args = ["--task", "drawer", "--experiments", "2", "--rollouts", "1", "--seed", "5"]
+    args += ["--workers", "0", "--no-progress"]
     assert main([*args, "--set", "learner.sigma2=33", "--logdir", str(out)]) == 0
     again = load_config(out / "config.yaml")
     assert again == load_config(overrides=["learner.sigma2=33", "learner.rollouts=1"])
-    assert main([*args, "--config", str(out / "config.yaml"), "--logdir", str(tmp_path / "b")]) == 0
+    rerun = tmp_path / "b"
+    assert (
+        main(["--config", str(out / "config.yaml"), "--logdir", str(rerun), "--no-progress"]) == 0
+    )
+    first, second = (json.loads((d / "summary.json").read_text()) for d in (out, rerun))
+    for key in ("task", "experiments", "seed", "workers", "terminal_cost", "rollouts_to_learn"):
+        assert first[key] == second[key], key
+    # a folder that holds a run is never written over: --resume it or choose another
+    assert main([*args, "--logdir", str(out)]) == 2
 
 
 def test_print_config_shows_every_setting_with_its_meaning(
@@ -291,6 +314,9 @@ def test_print_config_shows_every_setting_with_its_meaning(
         assert f"{section}:" in out
         for key in values:
             line = next(x for x in out.splitlines() if x.strip().startswith(f"{key}:"))
-            assert "#" in line and line.split("#", 1)[1].strip(), line
+            note = line.split("#", 1)[1].strip() if "#" in line else ""
+            default = f"(default {yaml.safe_dump(values[key]).splitlines()[0]})"
+            assert note.endswith(default), line  # its default, stated
+            assert note.removesuffix(default).strip(), line  # and its meaning
     assert "sigma2: 30.0" in out
     assert main(["--print-config", "--set", "learner.sigmaa=1"]) == 2

@@ -43,6 +43,7 @@ class ControllerConfig:
         max_torque: norm cap of any commanded torque (N m).
         v_on, v_off: the tool counts as moving once its speed exceeds ``v_on`` for ``n_on``
             consecutive outer steps, and stops once below ``v_off`` for ``n_off`` steps (m/s).
+        n_on, n_off: the dwell times of that moving test (outer steps).
         gamma_on: weight of the angular speed (m/rad) in the moving test's speed, where the
             controller applies torques (``torques``): a knob turned in place moves the tool
             by no distance at all. Force-only controllers test the tool speed alone.

@@ -120,7 +120,8 @@ class DoorEnv(_EnvBase):
     Args:
         task: task name (a file of ``configs/tasks``), path to a task YAML, or a
             :class:`TaskSpec`.
-        episode_length: seconds per episode (120 steps of 50 ms by default).
+        episode_length: seconds per episode (``None``: the config's ``rollout.episode_length``,
+            6 s = 120 steps of 50 ms in the shipped learn.yaml).
         render_mode: ``None`` or ``"rgb_array"`` (PyBullet's TinyRenderer, CPU).
         learn_torques: 6-D action (force and torque) instead of force only; also on when the
             task sets ``learn_torques``.
@@ -136,7 +137,7 @@ class DoorEnv(_EnvBase):
     def __init__(
         self,
         task: str | Path | TaskSpec = "door",
-        episode_length: float = 6.0,
+        episode_length: float | None = None,
         render_mode: str | None = None,
         learn_torques: bool = False,
         observe_mechanism: bool = False,
@@ -152,6 +153,8 @@ class DoorEnv(_EnvBase):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.task = task if isinstance(task, TaskSpec) else load_task(task)
         self.cfg = _load_config(config)
+        if episode_length is None:
+            episode_length = self.cfg.rollout.episode_length
         if episode_length <= 0:
             raise ValueError(f"episode_length must be > 0, got {episode_length}")
         self.episode_length = float(episode_length)

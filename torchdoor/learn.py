@@ -34,7 +34,13 @@ from torchdoor.sim.batched import BatchedSimulator, SharedSimulator, SimSetup, W
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
 from torchdoor.stats import markdown_table, miss_kind
-from torchdoor.storage import atomic_save, atomic_write_text, load_tensors, provenance
+from torchdoor.storage import (
+    POLICY_FORMAT,
+    atomic_save,
+    atomic_write_text,
+    load_tensors,
+    provenance,
+)
 
 log = logging.getLogger("torchdoor")
 
@@ -98,7 +104,7 @@ def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) ->
     plan = learner.policy_plan()
     atomic_save(
         {
-            "format": "torchdoor.policy/2",
+            "format": POLICY_FORMAT,
             **provenance(),
             "weights": plan.weights,  # (E, D, M)
             "phase_tables": {
@@ -321,9 +327,12 @@ def run(
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter
 
+        from torchdoor import monitor
+
         writer = SummaryWriter(
             str(logdir), purge_step=learner.rollout_index + 1 if resume else None
         )
+        monitor.log_layout(writer)
     setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
     # an unreachable handle fails here, in one clear line
     World(task, config.physics, dt=config.rollout.dt).close()
@@ -401,20 +410,30 @@ def build_parser() -> argparse.ArgumentParser:
         description="Learn to open a latched mechanism with PI² and a compliant controller.",
     )
     p.add_argument(
-        "--task", default="door", help="a file of configs/tasks (name) or a path to a task YAML"
+        "--task",
+        default=None,
+        help="a file of configs/tasks (name) or a path to a task YAML (default door)",
     )
     p.add_argument(
-        "--experiments", type=int, default=8, help="independent experiments E (default 8)"
+        "--experiments", type=int, default=None, help="independent experiments E (default 8)"
     )
     p.add_argument(
         "--rollouts", type=int, default=None, help="roll-outs per experiment (default: learn.yaml)"
     )
-    p.add_argument("--workers", type=int, default=2, help="simulation processes (0 = in-process)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--workers", type=int, default=None, help="simulation processes, 0 = in-process (default 2)"
+    )
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument(
         "--logdir", type=Path, default=None, help="output folder (default runs/TASK-sSEED-TIME)"
     )
-    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="learner settings YAML")
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=DEFAULT_CONFIG,
+        help="learner settings YAML (default: the shipped learn.yaml), or a run's config.yaml: "
+        "its task, experiments, seed and workers too, unless given here",
+    )
     p.add_argument(
         "--set",
         dest="overrides",
@@ -460,7 +479,8 @@ def _attribute_docs(cls: type) -> dict[str, str]:
 
 def describe_config(config: Config) -> str:
     """Every setting of ``config`` as YAML, each with the meaning ``configs/learn.yaml`` gives
-    it (units, the paper's value) or, for settings it does not list, its default."""
+    it (units, the paper's value) or, for settings it does not list, its docstring's, and its
+    default."""
     notes: dict[str, str] = {}
     section = ""
     for line in DEFAULT_CONFIG.read_text().splitlines():
@@ -475,12 +495,25 @@ def describe_config(config: Config) -> str:
         meaning = _attribute_docs(type(getattr(config, name)))
         out.append(f"{name}:")
         for key, value in values.items():
-            note = notes.get(f"{name}.{key}") or (
-                f"{meaning.get(key, '')} (default {defaults[name][key]!r})".strip()
-            )
+            note = notes.get(f"{name}.{key}") or meaning.get(key, "")
+            note = f"{note} (default {yaml.safe_dump(defaults[name][key]).splitlines()[0]})"
             text = yaml.safe_dump({key: value}, default_flow_style=True).strip()[1:-1]
             out.append(f"  {text:<40} # {note}")
     return "\n".join(out)
+
+
+def _given(cli: int | None, saved: int | None, default: int) -> int:
+    """A command-line value, else the repeated run's, else the default."""
+    return cli if cli is not None else saved if saved is not None else default
+
+
+def _run_config(path: Path) -> dict[str, Any]:
+    """The task, experiments, seed and workers of a run's ``config.yaml`` (``{}`` for a
+    settings file such as learn.yaml)."""
+    data = load_yaml(path)
+    if not (isinstance(data, dict) and isinstance(data.get("config"), dict) and "seed" in data):
+        return {}
+    return {k: data.get(k) for k in ("task", "experiments", "seed", "workers")}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -509,7 +542,8 @@ def main(argv: list[str] | None = None) -> int:
                 if (args.resume / "task.yaml").is_file()
                 else load_task(saved["task"])
             )
-            experiments, workers, seed = saved["experiments"], args.workers, saved["seed"]
+            experiments, seed = saved["experiments"], saved["seed"]
+            workers = _given(args.workers, saved.get("workers"), 2)
             if args.rollouts is not None:  # continue a finished run for more roll-outs
                 data = to_dict(config)
                 data["learner"]["rollouts"] = args.rollouts
@@ -520,16 +554,31 @@ def main(argv: list[str] | None = None) -> int:
             if args.rollouts is not None:
                 overrides.append(f"learner.rollouts={args.rollouts}")
             config = load_config(args.config, overrides)
-            task_path(args.task)
-            task = load_task(args.task)
-            if args.experiments < 1:
+            run_file = _run_config(args.config)  # --config RUN/config.yaml repeats that run
+            saved_task = run_file.get("task")
+            if args.task is None and saved_task is not None:
+                task_file = Path(args.config).parent / "task.yaml"
+                task = load_task(task_file if task_file.is_file() else saved_task)
+            else:
+                task_path(args.task or "door")
+                task = load_task(args.task or "door")
+            experiments = _given(args.experiments, run_file.get("experiments"), 8)
+            workers = _given(args.workers, run_file.get("workers"), 2)
+            seed = _given(args.seed, run_file.get("seed"), 0)
+            if experiments < 1:
                 raise ConfigError("must be >= 1", source="--experiments")
-            if args.workers < 0:
+            if workers < 0:
                 raise ConfigError("must be >= 0", source="--workers")
-            experiments, workers, seed = args.experiments, args.workers, args.seed
             logdir = args.logdir or (
                 Path("runs") / f"{task.name}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
             )
+            held = [f for f in ("checkpoint.pt", "summary.json") if (logdir / f).exists()]
+            if held:
+                raise ConfigError(
+                    f"holds a run already ({held[0]}): continue it with --resume {logdir}, "
+                    "or choose another --logdir",
+                    source=logdir,
+                )
         result = run(
             task,
             config,

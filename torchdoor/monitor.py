@@ -58,6 +58,25 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
             writer.add_scalar(f"{tag}_greedy_terminal_cost", g["terminal_cost"][e].item(), step)
 
 
+PER_EXPERIMENT = ("terminal_cost", "opening", "time_to_open", "greedy_success",
+                  "greedy_terminal_cost")  # fmt: skip
+
+
+def log_layout(writer: SummaryWriter) -> None:
+    """TensorBoard's Custom Scalars tab for :func:`log_cycle`'s tags: the terminal cost over
+    experiments as a 10–90 % band around the median, and each per-experiment signal of every
+    experiment on one chart (a compact view of the ``per_experiment/eNN_*`` cards)."""
+    band = ["explore/terminal_cost_p50", "explore/terminal_cost_p10", "explore/terminal_cost_p90"]
+    writer.add_custom_scalars(
+        {
+            "explore": {"terminal cost over experiments (median, 10-90 %)": ["Margin", band]},
+            "per experiment": {
+                name: ["Multiline", [rf"per_experiment/e\d+_{name}$"]] for name in PER_EXPERIMENT
+            },
+        }
+    )
+
+
 def log_hparams(
     writer: SummaryWriter, hparams: dict[str, Any], metrics: dict[str, float], step: int
 ) -> None:
