@@ -1,6 +1,7 @@
 # torchdoor on CPU: the runtime (no dev extra), the main job as the default command.
 #   docker build -t torchdoor .
-#   docker run --rm -v "$PWD/runs:/home/torchdoor/runs" torchdoor            # main job
+#   mkdir -p runs    # yours: a folder Docker creates for -v is root's, which the image's user cannot write
+#   docker run --rm --user "$(id -u):$(id -g)" -v "$PWD/runs:/home/torchdoor/runs" torchdoor  # main job
 #   docker run --rm torchdoor python -m torchdoor.learn --task drawer --seed 3
 FROM python:3.11-slim
 
@@ -9,11 +10,14 @@ ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONUNBUFFERED=1
 RUN pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu
 
 WORKDIR /opt/torchdoor
-# the dependency layer: only pyproject.toml and an empty package, so editing code keeps it cached
-COPY pyproject.toml README.md ./
-RUN mkdir -p torchdoor/sim urdf configs/tasks/variants && touch torchdoor/__init__.py \
-    && pip install . && pip uninstall -y torchdoor && rm -rf torchdoor urdf configs build
+# the dependency layer: only pyproject.toml and an empty package (version, no code, an empty
+# README), so editing code or the README keeps it cached
+COPY pyproject.toml ./
+RUN mkdir -p torchdoor/sim urdf configs/tasks/variants && touch README.md \
+    && echo '__version__ = "0"' > torchdoor/__init__.py \
+    && pip install . && pip uninstall -y torchdoor && rm -rf torchdoor urdf configs build README.md
 # the code and its data (urdf/, configs/ ship inside the package), without reinstalling deps
+COPY README.md ./
 COPY torchdoor ./torchdoor
 COPY urdf ./urdf
 COPY configs ./configs
