@@ -25,6 +25,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 import torch
+from interrupting import interrupt_simulator_at
 
 from torchdoor import monitor
 from torchdoor.learn import run
@@ -287,15 +288,8 @@ def test_resume_after_a_faulted_rollout_is_exact(
     straight = run(task, _config(4), E, 0, 0, tmp_path / "a", progress=False, tensorboard=False)
     assert nan_world.injected == 1 and straight.summary["exploration_faults"] >= 1
     nan_world.budget, nan_world.target = 1, None
-    original, calls = BatchedSimulator.run, {"n": 0}
-
-    def cutting(self, plan):  # type: ignore[no-untyped-def]
-        calls["n"] += 1
-        if calls["n"] == cut_at:
-            raise KeyboardInterrupt
-        return original(self, plan)
-
-    monkeypatch.setattr(BatchedSimulator, "run", cutting)
+    original = BatchedSimulator.run
+    interrupt_simulator_at(monkeypatch, cut_at)
     with pytest.raises(KeyboardInterrupt):
         run(task, _config(4), E, 0, 0, tmp_path / "b", progress=False, tensorboard=False)
     monkeypatch.setattr(BatchedSimulator, "run", original)

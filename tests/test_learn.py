@@ -197,22 +197,13 @@ def test_interrupted_anywhere_then_resumed_is_exact(
     greedy evaluation after the update), then ``--resume``: the same summary and weights as
     the run that was never interrupted. The checkpoint must hold a cycle boundary, never the
     half-updated learner of the cycle that was cut."""
-    from torchdoor.sim.batched import BatchedSimulator
+    from interrupting import interrupt_simulator_at
 
     common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress"]
     assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "straight")]) == 0
-    calls = {"n": 0}
-    original = BatchedSimulator.run
-
-    def interrupting(self, plan):  # type: ignore[no-untyped-def]
-        calls["n"] += 1
-        if calls["n"] == interrupt_at:
-            raise KeyboardInterrupt
-        return original(self, plan)
-
-    monkeypatch.setattr(BatchedSimulator, "run", interrupting)
+    interrupt_simulator_at(monkeypatch, interrupt_at)
     assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "cut")]) == 130
-    monkeypatch.setattr(BatchedSimulator, "run", original)
+    monkeypatch.undo()
     assert main(["--resume", str(tmp_path / "cut"), "--workers", "0", "--no-progress"]) == 0
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
