@@ -29,7 +29,14 @@ import torch
 import yaml
 
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
-from torchdoor.learner import DEFAULT_CONFIG, Config, CycleRecord, Learner, load_config
+from torchdoor.learner import (
+    DEFAULT_CONFIG,
+    Config,
+    CycleRecord,
+    Learner,
+    is_run_file,
+    load_config,
+)
 from torchdoor.sim.batched import BatchedSimulator, SharedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
@@ -511,7 +518,7 @@ def _run_config(path: Path) -> dict[str, Any]:
     """The task, experiments, seed and workers of a run's ``config.yaml`` (``{}`` for a
     settings file such as learn.yaml)."""
     data = load_yaml(path)
-    if not (isinstance(data, dict) and isinstance(data.get("config"), dict) and "seed" in data):
+    if not is_run_file(data):
         return {}
     return {k: data.get(k) for k in ("task", "experiments", "seed", "workers")}
 

@@ -653,6 +653,12 @@ DEFAULT_CONFIG = CONFIGS_DIR / "learn.yaml"
 """The shipped learner settings, one set for every task (``configs/learn.yaml``)."""
 
 
+def is_run_file(data: Any) -> bool:
+    """Whether a YAML mapping is a run folder's ``config.yaml`` (the run's task, experiments,
+    seed and workers beside its full ``config``) rather than a settings file."""
+    return isinstance(data, dict) and isinstance(data.get("config"), dict) and "seed" in data
+
+
 def load_config(
     path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
 ) -> Config:
@@ -663,7 +669,7 @@ def load_config(
     with ``--config RUN/config.yaml``.
     """
     data: dict[str, Any] = load_yaml(path) if path is not None else {}
-    if isinstance(data.get("config"), dict) and "seed" in data:  # a run's config.yaml
+    if is_run_file(data):
         data = data["config"]
     source = str(path) if path is not None else "<defaults>"
     if overrides:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 __all__ = [
     "MISS_KINDS",
@@ -99,7 +99,7 @@ def miss_kind(
     return "never opened"
 
 
-def learned_after(evaluations: Sequence[tuple[int, bool]]) -> int | None:
+def learned_after(evaluations: Iterable[tuple[int, bool]]) -> int | None:
     """The count (roll-outs or episodes) at the first evaluation of the final all-success streak
     of ``(count, success)`` pairs in order: "learned and stayed learned" (None if the last
     evaluation failed or there is none)."""

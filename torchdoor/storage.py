@@ -50,7 +50,7 @@ def provenance() -> dict[str, str | None]:
             text=True,
             timeout=5,
         )
-        lines = out.stdout.split()
+        lines = out.stdout.splitlines()
         # only torchdoor's own checkout: an installed copy inside some other repository
         # (a virtual environment in a project folder) has no commit of torchdoor's
         if (
