@@ -54,10 +54,13 @@ def run_one(
     import tempfile
 
     from torchdoor.learn import DEFAULT_CONFIG, load_config, run
+    from torchdoor.robots import DEFAULT_ROBOT, load_robot
     from torchdoor.sim.task import load_task
 
     task = load_task(task_arg)
-    path = out / f"{task.name}-s{seed}.json"
+    robot = load_robot(args.robot)
+    arm = "" if robot.name == DEFAULT_ROBOT else f"-{robot.name}"
+    path = out / f"{task.name}{arm}-s{seed}.json"
     if path.is_file():
         return json.loads(path.read_text())
     config = load_config(
@@ -75,11 +78,13 @@ def run_one(
             progress=False,
             tensorboard=False,
             simulator=shared,
+            robot=robot,
         )
     kinds = classify(res.learner)
     h = res.learner.history
     record = {
         "task": task.name,
+        "robot": robot.name,
         "seed": seed,
         "rollouts_to_learn": res.learner.rollouts_to_learn(),
         "kinds": kinds,
@@ -153,6 +158,7 @@ def main() -> None:
     ap.add_argument("-r", "--rollouts", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--config", type=Path, default=None)
+    ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", type=Path, required=True, help="folder of per-(task, seed) records")
     args = ap.parse_args()
@@ -175,7 +181,10 @@ def main() -> None:
             )
             records.append(rec)
     shared.close()
-    print(f"\nseeds {args.seeds}, {args.experiments} x {args.rollouts}, settings {args.set}\n")
+    print(
+        f"\nrobot {args.robot or 'lwr4'}, seeds {args.seeds}, {args.experiments} x "
+        f"{args.rollouts}, settings {args.set}\n"
+    )
     print(table(records, args.rollouts))
     print(f"\ntotal wall time {time.monotonic() - t0:.0f} s")
 

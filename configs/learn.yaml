@@ -1,4 +1,5 @@
-# torchdoor learner settings: one set for every task, as in the paper.
+# torchdoor learner settings: one set for every task and every arm, as in the paper (what is an
+# arm's own, its damping, speed guard and armature, lives in its robot file: configs/robots/).
 # Paper values (Sec. IV) are marked "paper"; the rest are unstated there and chosen here.
 # Any key can be overridden on the command line: --set learner.sigma2=30 --set controller.v_d=0.15
 learner:
@@ -67,10 +68,7 @@ rollout:
   outer_dt: 0.05        # paper: outer loop 0.05 s
   learn_dt: 0.1         # paper: learning signals at 0.1 s
   speed_guard: 0.7      # the inner loop damps joints above 0.7 of their velocity limit (0 = the paper)
-  speed_guard_damping: [10, 10, 5, 5, 2.5, 1.5, 2.0]  # N m s/rad on the excess, per joint (the last needs the wrist armature)
 costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
   control_weight: 0.001 # R of (13) on the policy share of the wrench, per N^2 s
-physics:
-  wrist_armature_everywhere: true  # the wrist motor's armature (0.005 kg m^2) in every task; false = the URDF's bare flange

@@ -1,11 +1,12 @@
-"""Malformed task and learner configs: every one stops with a ConfigError that says what to fix.
+"""Malformed task, robot and learner configs: every one stops with a ConfigError that says what
+to fix.
 
-Each case writes a perturbed copy of ``configs/tasks/door.yaml`` or ``configs/learn.yaml`` to a
-file, loads it the way the CLI does, and checks that the message names the file, the dotted key
-and what is allowed. A property-based part (hypothesis) replaces random leaves with wrong-typed
-values or adds unknown keys (always ConfigError, never another exception) and draws valid
-in-range values (always loads). Also: an unreachable handle (GraspError from ``World``) and the
-CLI's exit code 2 with a one-line message.
+Each case writes a perturbed copy of ``configs/tasks/door.yaml``, ``configs/robots/lwr4.yaml`` or
+``configs/learn.yaml`` to a file, loads it the way the CLI does, and checks that the message
+names the file, the dotted key and what is allowed. A property-based part (hypothesis)
+replaces random leaves with wrong-typed values or adds unknown keys (always ConfigError, never
+another exception) and draws valid in-range values (always loads). Also: an unreachable handle
+(GraspError from ``World``) and the CLI's exit code 2 with a one-line message.
 """
 
 from __future__ import annotations
@@ -26,11 +27,15 @@ from hypothesis import strategies as st
 from torchdoor.config import ConfigError
 from torchdoor.learn import DEFAULT_CONFIG, load_config, main
 from torchdoor.learner import Config
-from torchdoor.paths import TASKS_DIR
+from torchdoor.paths import ROBOTS_DIR, TASKS_DIR
+from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.sim.task import TaskSpec, load_task
 
 DOOR = yaml.safe_load((TASKS_DIR / "door.yaml").read_text())
 LEARN = yaml.safe_load(Path(DEFAULT_CONFIG).read_text())
+LWR4 = yaml.safe_load((ROBOTS_DIR / "lwr4.yaml").read_text())
+BASES = {"task": DOOR, "learn": LEARN, "robot": LWR4}
+CLASSES = {"task": TaskSpec, "learn": Config, "robot": RobotSpec}
 _MISSING = object()
 
 
@@ -59,7 +64,7 @@ def _write(tmp: Path, data: Any, name: str = "case.yaml") -> Path:
 
 
 def _load(kind: str, path: Path) -> Any:
-    return load_task(path) if kind == "task" else load_config(path)
+    return {"task": load_task, "learn": load_config, "robot": load_robot}[kind](path)
 
 
 def _check_message(exc: ConfigError, path: Path, key: str, allowed: str) -> None:
@@ -175,11 +180,11 @@ CASES: list[Case] = [
     ),
     ("task-target-negative", "task", _mut("target", -0.1), "target", "must be > 0"),
     (
-        "task-rest-pose-6",
+        "task-rest-pose-is-the-robots",
         "task",
-        _mut("grasp.rest_pose", [0.0] * 6),
+        _mut("grasp.rest_pose", [0.0] * 7),
         "grasp.rest_pose",
-        "7 joint angles",
+        "the rest pose is the robot's",
     ),
     (
         "task-tool-x-parallel",
@@ -265,20 +270,76 @@ CASES: list[Case] = [
         "must be in [0, 1]",
     ),
     (
-        "learn-guard-damping-length",
+        "learn-guard-damping-moved",
         "learn",
         _mut("rollout.speed_guard_damping", [1.0, 2.0]),
         "rollout.speed_guard_damping",
-        "needs 7 values",
+        "moved to the robot files",
     ),
     ("learn-scalar-section", "learn", _mut("learner", 5), "learner", "expected a mapping"),
     (
-        "learn-list-for-tuple",
+        "learn-joint-damping-moved",
         "learn",
         _mut("rollout.joint_damping", [1, 2, 3]),
         "rollout.joint_damping",
-        "7 values",
+        "moved to the robot files",
     ),
+    (
+        "learn-armature-moved",
+        "learn",
+        _mut("physics.wrist_armature_everywhere", False),
+        "physics.wrist_armature_everywhere",
+        "moved to the robot files",
+    ),
+    # ---- robot files
+    ("robot-unknown-key", "robot", _mut("rest_pos", [0] * 7), "rest_pos", "did you mean"),
+    ("robot-no-urdf", "robot", _mut("urdf", "nope.urdf"), "urdf", "URDF file not found"),
+    ("robot-bad-link", "robot", _mut("tool_link", "hand"), "tool_link", "no link 'hand'"),
+    ("robot-rest-6", "robot", _mut("rest_pose", [0.0] * 6), "rest_pose", "needs 7 values"),
+    (
+        "robot-guard-length",
+        "robot",
+        _mut("speed_guard_damping", [1.0, 2.0]),
+        "speed_guard_damping",
+        "needs 7 values",
+    ),
+    (
+        "robot-negative-damping",
+        "robot",
+        _mut("joint_damping", [2, 2, 1, 1, 0.5, 0.3, -1]),
+        "joint_damping",
+        "finite and >= 0",
+    ),
+    (
+        "robot-limits-length",
+        "robot",
+        _mut("limits", {"effort": [1.0, 2.0]}),
+        "limits.effort",
+        "needs 7 values",
+    ),
+    ("robot-hold-unknown", "robot", _mut("hold_joints", ["finger"]), "hold_joints", "no joint"),
+    (
+        "robot-base-not-ancestor",
+        "robot",
+        lambda d: d.update(base_link="lwr4_tool", tool_link="lwr4_link_7"),
+        "tool_link",
+        "does not descend from",
+    ),
+    (
+        "robot-flip-two",
+        "robot",
+        _mut("ik_seeds", {"flip_joints": [4, 5]}),
+        "ik_seeds.flip_joints",
+        "3 joint indices",
+    ),
+    (
+        "robot-seed-index",
+        "robot",
+        _mut("ik_seeds", {"yaw_joint": 9}),
+        "ik_seeds.yaw_joint",
+        "in 0..6",
+    ),
+    ("robot-missing-urdf", "robot", _mut("urdf"), "urdf", "missing required key(s): urdf"),
     (
         "learn-str-physics",
         "learn",
@@ -357,7 +418,7 @@ CASES: list[Case] = [
 def test_malformed_config_raises_config_error(
     tmp_path: Path, kind: str, mutate: Callable[[dict[str, Any]], None], key: str, allowed: str
 ) -> None:
-    data = copy.deepcopy(DOOR if kind == "task" else LEARN)
+    data = copy.deepcopy(BASES[kind])
     mutate(data)
     path = _write(tmp_path, data)
     with pytest.raises(ConfigError) as info:
@@ -384,7 +445,7 @@ def test_overrides_name_set_and_key(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- whole files
 
 
-@pytest.mark.parametrize("kind", ["task", "learn"])
+@pytest.mark.parametrize("kind", ["task", "learn", "robot"])
 def test_missing_file(tmp_path: Path, kind: str) -> None:
     path = tmp_path / "nope.yaml"
     with pytest.raises(ConfigError) as info:
@@ -392,7 +453,7 @@ def test_missing_file(tmp_path: Path, kind: str) -> None:
     _check_message(info.value, path, "", "file not found")
 
 
-@pytest.mark.parametrize("kind", ["task", "learn"])
+@pytest.mark.parametrize("kind", ["task", "learn", "robot"])
 @pytest.mark.parametrize(
     ("text", "allowed"),
     [
@@ -427,6 +488,8 @@ def test_builtin_configs_load() -> None:
     assert isinstance(load_config(DEFAULT_CONFIG), Config)
     for path in sorted(TASKS_DIR.glob("*.yaml")):
         assert isinstance(load_task(path), TaskSpec)
+    for path in sorted(ROBOTS_DIR.glob("*.yaml")):
+        assert isinstance(load_robot(path), RobotSpec)
 
 
 # --------------------------------------------------------------------------- impossible set-up
@@ -487,8 +550,17 @@ def test_cli_unreachable_task_exits_2_with_workers(
         (["--set", "learner.sigma2=[1"], "value is not valid YAML"),
         (["--experiments", "0"], "--experiments"),
         (["--workers", "-1"], "--workers"),
+        (["--robot", "ur5"], "unknown robot 'ur5'"),
     ],
-    ids=["range", "bool-for-int", "no-equals", "bad-yaml-value", "experiments", "workers"],
+    ids=[
+        "range",
+        "bool-for-int",
+        "no-equals",
+        "bad-yaml-value",
+        "experiments",
+        "workers",
+        "robot",
+    ],
 )
 def test_cli_bad_settings_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], needle: str
@@ -629,8 +701,7 @@ def _wrong_value(tp: Any) -> st.SearchStrategy[Any]:
 
 @st.composite
 def _perturbed(draw: st.DrawFn, kind: str) -> tuple[dict[str, Any], str]:
-    base = DOOR if kind == "task" else LEARN
-    cls = TaskSpec if kind == "task" else Config
+    base, cls = BASES[kind], CLASSES[kind]
     data = copy.deepcopy(base)
     if draw(st.booleans()):
         leaf = draw(st.sampled_from(_leaves(base)))
@@ -649,7 +720,7 @@ def prop_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("cfgprop")
 
 
-@pytest.mark.parametrize("kind", ["task", "learn"])
+@pytest.mark.parametrize("kind", ["task", "learn", "robot"])
 @PROPERTY
 @given(data=st.data())
 def test_property_wrong_type_or_unknown_key_is_config_error(
@@ -744,20 +815,30 @@ def test_property_valid_random_learn_config_loads(prop_dir: Path, data: dict[str
     assert cfg.controller.v_off <= cfg.controller.v_on
 
 
-def test_a_guard_on_the_bare_flange_is_refused() -> None:
-    """The last joint's speed guard (2.0 N m s/rad) needs the wrist armature: without it the
-    explicit damping is past the flange's stability bound, and the error says what to set."""
-    from torchdoor.learner import load_config
+def _wrist_inertia(spec: RobotSpec) -> float:
+    """What the arm's last joint turns (kg m^2, with its armature), as PyBullet loads it."""
+    import pybullet as pb
 
-    with pytest.raises(ConfigError, match=r"speed_guard_damping.*wrist_armature_everywhere"):
-        load_config(overrides=["physics.wrist_armature_everywhere=false"])
-    cfg = load_config(
-        overrides=[
-            "physics.wrist_armature_everywhere=false",
-            "rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,0]",
-        ]
-    )
-    assert cfg.rollout.speed_guard_damping[6] == 0.0
+    from torchdoor.sim.robot import Robot
+
+    client = pb.connect(pb.DIRECT)
+    try:
+        return Robot(client, spec).wrist_inertia
+    finally:
+        pb.disconnect(client)
+
+
+def test_a_guard_on_the_bare_flange_is_refused() -> None:
+    """The LWR4's last joint's speed guard (2.0 N m s/rad) needs the wrist armature: without it
+    (the URDF's bare 0.11 kg flange, 8.8e-5 kg m^2) the guard is refused, naming the key;
+    unguarded it loads."""
+    bare = dataclasses.replace(load_robot(), armature=None)
+    inertia = _wrist_inertia(bare)
+    assert inertia == pytest.approx(8.81e-5, rel=1e-3)  # flange 8.8e-5 + tool frame 1e-7
+    with pytest.raises(ConfigError, match=r"lwr4: speed_guard_damping: .*chatters"):
+        bare.check_timing(0.002, inertia)
+    unguarded = dataclasses.replace(bare, speed_guard_damping=(10, 10, 5, 5, 2.5, 1.5, 0.0))
+    unguarded.check_timing(0.002, inertia)
 
 
 @pytest.mark.parametrize(
@@ -767,38 +848,66 @@ def test_a_guard_on_the_bare_flange_is_refused() -> None:
 def test_the_last_joints_damping_bound_follows_dt(dt: float, guard: float, ok: bool) -> None:
     """The speed guard of the armature-loaded last joint is a switched explicit damping: it
     settles only while guard + D (0.5 N m s/rad in torque tasks) stays below
-    I / dt = (8.8e-5 + 0.005) / dt: 2.54 at 2 ms (the shipped 2.0 + 0.5 passes), 2.04 at 2.5 ms
+    I / dt = (8.81e-5 + 0.005) / dt: 2.54 at 2 ms (the shipped 2.0 + 0.5 passes), 2.04 at 2.5 ms
     (1.5 + 0.5, the measured candidate, passes; 2.0 + 0.5 chattered and is refused), 1.02 at
-    5 ms. The refusal names the
-    setting and the bound; the bare flange's stability bound 2 I / dt follows ``dt`` too
-    (0.088 at 2 ms, 0.07 at 2.5 ms: 0.09 is refused at every dt here)."""
-    from torchdoor.learner import load_config
-
-    g = f"rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,{guard}]"
+    5 ms. The refusal names the robot file's key and the bound; the bare flange's bound
+    follows ``dt`` too (0.044 at 2 ms: 0.09 is refused at every dt here)."""
+    lwr4 = load_robot()
+    inertia = _wrist_inertia(lwr4)
+    assert inertia == pytest.approx(0.0050881, rel=1e-4)
+    spec = dataclasses.replace(lwr4, speed_guard_damping=(10, 10, 5, 5, 2.5, 1.5, guard))
     if ok:
-        assert load_config(overrides=[f"rollout.dt={dt}", g]).rollout.dt == dt
+        spec.check_timing(dt, inertia)
     else:
-        with pytest.raises(ConfigError, match=r"speed_guard_damping.*chatters.*I / dt = "):
-            load_config(overrides=[f"rollout.dt={dt}", g])
-    with pytest.raises(ConfigError, match=r"bare flange is stable only below 2 I / dt"):
-        load_config(
-            overrides=[
-                f"rollout.dt={dt}",
-                "physics.wrist_armature_everywhere=false",
-                "rollout.speed_guard_damping=[10,10,5,5,2.5,1.5,0.09]",
-            ]
-        )
+        with pytest.raises(ConfigError, match=r"speed_guard_damping: .*chatters.*I / dt = "):
+            spec.check_timing(dt, inertia)
+    bare = dataclasses.replace(
+        lwr4, armature=None, speed_guard_damping=(10, 10, 5, 5, 2.5, 1.5, 0.09)
+    )
+    with pytest.raises(ConfigError, match=r"I / dt = "):
+        bare.check_timing(dt, 8.81e-5)
+
+
+def test_the_cli_refuses_a_chattering_guard_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = copy.deepcopy(LWR4)
+    data["speed_guard_damping"] = [10, 10, 5, 5, 2.5, 1.5, 2.0]
+    robot = _write(tmp_path, data, "fast_lwr4.yaml")
+    argv = ["--robot", str(robot), "--set", "rollout.dt=0.0025", "--workers", "0"]
+    assert main([*argv, "--logdir", str(tmp_path / "r"), "--no-progress"]) == 2
+    assert "speed_guard_damping" in _one_line_error(capsys.readouterr().err)
+    assert not (tmp_path / "r" / "summary.json").exists()
 
 
 @pytest.mark.parametrize("field", ["joint_damping", "torque_joint_damping", "speed_guard_damping"])
-def test_a_rollout_config_built_in_code_refuses_infinite_damping(field: str) -> None:
-    """The YAML loader refuses ``.inf`` for any number; a ``RolloutConfig`` built in code must
+def test_a_robot_built_in_code_refuses_infinite_damping(field: str) -> None:
+    """The YAML loader refuses ``.inf`` for any number; a ``RobotSpec`` built in code must
     too, for its damping tuples: an infinite damping turns the inner loop's torques into NaN
     (``inf * 0``) on the first step."""
     from torchdoor.config import FieldError
-    from torchdoor.interface import RolloutConfig
 
-    values = list(getattr(RolloutConfig(), field))
+    values = list(getattr(load_robot(), field))
     values[2] = float("inf")
     with pytest.raises(FieldError, match=f"{field}: must be finite and >= 0"):
-        RolloutConfig(**{field: tuple(values)})
+        dataclasses.replace(load_robot(), **{field: tuple(values)})
+
+
+def test_a_run_of_the_release_before_robot_files_still_loads() -> None:
+    """A run folder's config.yaml of the release before robot files holds the LWR4's damping,
+    guard and armature among the learner's settings: they are dropped (they are the LWR4's
+    robot file now), and another value is refused with where it went."""
+    from torchdoor.config import to_dict
+    from torchdoor.learner import config_from_mapping
+
+    data = to_dict(Config())
+    data["rollout"].update(
+        joint_damping=[2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.04],
+        torque_joint_damping=[2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.5],
+        speed_guard_damping=[10, 10, 5, 5, 2.5, 1.5, 2.0],
+    )
+    data["physics"].update(wrist_armature=0.005, wrist_armature_everywhere=True)
+    assert config_from_mapping(copy.deepcopy(data), "old/config.yaml") == Config()
+    data["rollout"]["joint_damping"][0] = 3.0
+    with pytest.raises(ConfigError, match=r"rollout.joint_damping: moved to the robot files"):
+        config_from_mapping(data, "old/config.yaml")

@@ -135,8 +135,8 @@ def test_fault_terminates() -> None:
     from torchdoor.learner import load_config
 
     # with every joint's speed limit scaled to 5 %, a hard push down the lever passes one of
-    # them within the first step, whatever the wrist (with the armature and a joint-7 guard,
-    # physics.wrist_armature_everywhere, it keeps below the real limits)
+    # them within the first step, whatever the wrist (with the armature and a joint-7 guard of
+    # the LWR4's robot file it keeps below the real limits)
     cfg = load_config(overrides=["rollout.velocity_factor=0.05"])
     env = DoorEnv("door", episode_length=1.0, config=cfg)
     try:
@@ -187,7 +187,7 @@ def test_env_inner_loop_has_the_rollouts_speed_guard() -> None:
     try:
         onset, damping = env._guard
         np.testing.assert_allclose(onset, 0.7 * env.world.robot.velocity_limits)
-        np.testing.assert_allclose(damping, env.cfg.rollout.speed_guard_damping)
+        np.testing.assert_allclose(damping, env.robot.speed_guard_damping)
         assert off._guard is None
     finally:
         env.close()

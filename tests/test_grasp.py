@@ -18,14 +18,16 @@ import math
 import numpy as np
 import pybullet as pb
 import pytest
-from test_mechanisms import apply_forces, handle_wrench
 
 from torchdoor.config import FieldError
 from torchdoor.sim import grasp
+from torchdoor.sim.checks import apply_forces, handle_wrench
 from torchdoor.sim.task import load_task
 from torchdoor.sim.world import World, _tool_orientation
 
 KEEP_REST = grasp.GraspMarginSpec(min_sigma=0.0, min_limit=0.0)
+# the inner-loop damping this comparison was measured with (the LWR4's, its wrist at 0.2 N m s/rad)
+DAMPING = np.array([2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.2])
 
 
 def _turned(name: str, yaw_deg: float):
@@ -37,7 +39,7 @@ def _lever_lift(w: World, force: float, duration: float = 1.0) -> float:
     """Highest handle position reached in ``duration`` s under ``force`` N along the handle's
     direction of motion at the grip, applied as J^T F on gravity compensation."""
     w.reset()
-    run = apply_forces(w, lambda w_, t: handle_wrench(w_, force, 0.0), duration, False)
+    run = apply_forces(w, lambda w_, t: handle_wrench(w_, force, 0.0), duration, False, DAMPING)
     return run.max_handle
 
 
@@ -120,9 +122,10 @@ def test_margin_spec_is_validated_and_scores() -> None:
 
 def test_ik_seeds_stay_inside_the_limits() -> None:
     w = World(load_task("door"))
-    seeds = grasp.ik_seeds(np.asarray(w.task.grasp.rest_pose), w.robot.lower, w.robot.upper)
+    rest = np.asarray(w.robot_spec.rest_pose)
+    seeds = grasp.ik_seeds(rest, w.robot.lower, w.robot.upper, w.robot_spec.ik_seeds)
     assert len(seeds) == 30
-    np.testing.assert_array_equal(seeds[0], np.asarray(w.task.grasp.rest_pose))
+    np.testing.assert_array_equal(seeds[0], rest)
     for s in seeds:
         assert np.all(s >= w.robot.lower + grasp.LIMIT_MARGIN - 1e-12)
         assert np.all(s <= w.robot.upper - grasp.LIMIT_MARGIN + 1e-12)

@@ -23,9 +23,11 @@ PYBULLET_FREE = [
     "torchdoor.stats",
     "torchdoor.agent",
     "torchdoor.interface",
+    "torchdoor.robots",
     "torchdoor.learner",
 ]
-COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep"}
+COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep",
+            "torchdoor.check"}  # fmt: skip
 # applications that are not commands of their own (torchdoor.search is ``sweep --search``):
 # they may use the commands' machinery, and no library module may import them either
 APPLICATIONS = COMMANDS | {"torchdoor.search"}
@@ -73,7 +75,7 @@ def test_library_modules_do_not_import_command_line_modules() -> None:
 BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats"}
 MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "kinematics",
                                     "controller")}  # fmt: skip
-INTERFACE = {"torchdoor.interface"}
+INTERFACE = {"torchdoor.interface", "torchdoor.robots"}  # what crosses: plans, results, arms
 LEARNER = {"torchdoor.agent", "torchdoor.learner"}
 MAY_IMPORT = {
     "base": BASE,

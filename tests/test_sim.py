@@ -24,10 +24,13 @@ import torch
 from torchdoor import quaternion as quat
 from torchdoor.kinematics import ArmKinematics
 from torchdoor.learner import Config, Learner, LearnerConfig
+from torchdoor.robots import load_robot
 from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError, balanced_shares
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import PhysicsSettings, World, inner_loop_law, step_worlds
+from torchdoor.sim.world import World, inner_loop_law, step_worlds
+
+LWR4 = load_robot()  # these tests check the LWR4's physics; tests/test_robots.py every arm's
 
 E = 4  # worlds (experiments) in the batched tests
 DATASHEET_TORQUE = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])  # N m
@@ -145,7 +148,7 @@ def test_torque_limits(world: World) -> None:
 
     # through the inner loop: tau_c far beyond the limits gives exactly the state that the
     # limit torques give (the clip acts on the total -D qdot + tau_c + g(q))
-    damping = np.asarray(RolloutConfig().joint_damping)
+    damping = np.asarray(LWR4.joint_damping)
     world.reset()
     sid = pb.saveState(physicsClientId=world.client)
     try:
@@ -194,7 +197,7 @@ def test_gravity_compensation_holds_free_arm(world: World) -> None:
         q0 = rng.uniform(0.8 * r.lower, 0.8 * r.upper)
         assert _hold(world, q0, np.zeros(7), attach=False) < 1e-9
     # the default damping with joint 7 reduced below its explicit-Euler bound is still exact
-    damping = np.asarray(RolloutConfig().joint_damping, dtype=float)
+    damping = np.asarray(LWR4.joint_damping, dtype=float)
     damping[6] = 0.04
     assert _hold(world, world.q_grasp, damping, attach=False) < 1e-9
 
@@ -202,7 +205,7 @@ def test_gravity_compensation_holds_free_arm(world: World) -> None:
 def test_gravity_compensation_holds_grasped_arm(world: World) -> None:
     """Grasped, latched door: measured 1.9e-7 rad (D = 0) and 1.1e-6 rad (default D) in 1 s."""
     assert _hold(world, world.q_grasp, np.zeros(7), attach=True) < 1e-6
-    damping = np.asarray(RolloutConfig().joint_damping)
+    damping = np.asarray(LWR4.joint_damping)
     assert _hold(world, world.q_grasp, damping, attach=True) < 5e-6
 
 
@@ -215,11 +218,10 @@ def test_speed_guard_keeps_a_driven_joint_below_its_limit(
     without the guard it passes its velocity limit within 0.1 s; with it, it settles where the
     guard balances the drive, ``(tau + D_g onset) / (D + D_g)`` (closed form: 0.93 and 0.76 of
     the limit; one 2 ms step of overshoot on joint 6), without oscillating."""
-    cfg = RolloutConfig()
-    damping = np.asarray(cfg.joint_damping, dtype=float)
-    d_g = np.asarray(cfg.speed_guard_damping, dtype=float)
+    damping = np.asarray(LWR4.joint_damping, dtype=float)
+    d_g = np.asarray(LWR4.speed_guard_damping, dtype=float)
     if joint == 6:  # guarded by default: the wrist carries its motor's armature
-        assert d_g[6] == 2.0 and PhysicsSettings().wrist_armature_everywhere
+        assert d_g[6] == 2.0 and LWR4.armature[6] > 0
     limits = world.robot.velocity_limits
     # turn toward the farther joint limit: 0.5 s at the guarded speed stays inside the range
     sign = 1.0 if world.q_grasp[joint] <= 0 else -1.0
@@ -253,9 +255,8 @@ def test_speed_guard_of_a_world_ignores_a_non_finite_neighbour(
     """Worlds stepped together are guarded row by row: a world whose state went NaN (a failed
     roll-out still being stepped with the batch) neither hides a healthy world's excess speed
     from the guard nor changes its trajectory — bit for bit the same as stepping it alone."""
-    cfg = RolloutConfig()
-    damping = np.asarray(cfg.joint_damping, dtype=float)
-    guard = (0.7 * world.robot.velocity_limits, np.asarray(cfg.speed_guard_damping, dtype=float))
+    damping = np.asarray(LWR4.joint_damping, dtype=float)
+    guard = (0.7 * world.robot.velocity_limits, np.asarray(LWR4.speed_guard_damping, dtype=float))
     joint, sign = 5, (1.0 if world.q_grasp[5] <= 0 else -1.0)
     tau_c = np.zeros((2, 7))
     tau_c[0, joint] = sign * 2.0  # past the guard's onset within 0.1 s
@@ -285,7 +286,7 @@ def test_speed_guard_of_a_world_ignores_a_non_finite_neighbour(
 
 
 def test_gravity_compensation_free_arm_default_damping(world: World) -> None:
-    damping = np.asarray(RolloutConfig().joint_damping)
+    damping = np.asarray(LWR4.joint_damping)
     assert _hold(world, world.q_grasp, damping, attach=False) < 1e-6
 
 

@@ -141,14 +141,3 @@ def test_pybullet_uses_file_inertia(robot: tuple[int, int]) -> None:
         )
         # PyBullet reports the principal moments; compare them as sorted sets.
         np.testing.assert_allclose(np.sort(diag), np.linalg.eigvalsh(inertia), rtol=1e-5)
-
-
-def test_flange_inertia_constant_matches_the_urdf(robot: tuple[int, int]) -> None:
-    """``interface.FLANGE_INERTIA`` (the wrist's damping bounds, PyBullet-free) is the last
-    revolute joint's child link inertia about its axis as PyBullet loads it from the URDF."""
-    from torchdoor.interface import FLANGE_INERTIA
-
-    client, body = robot
-    last = _revolute(client, body)[-1]
-    izz = pb.getDynamicsInfo(body, last, physicsClientId=client)[2][2]
-    assert izz == pytest.approx(FLANGE_INERTIA, rel=1e-6)

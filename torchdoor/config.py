@@ -27,6 +27,7 @@ class ConfigError(ValueError):
     def __init__(self, message: str, *, source: str | Path | None = None, key: str = "") -> None:
         self.source = str(source) if source is not None else None
         self.key = key
+        self.detail = message  # what is wrong, without file and key
         where = self.source or "<config>"
         if key:
             where += f": {key}"

@@ -14,8 +14,9 @@ Spaces:
   (``[-max_torque, max_torque]`` N m on the last three). The applied force is additionally
   norm-capped at ``max_force`` (torque at ``max_torque``), the same cap the RBF policy and the
   controller live under.
-* observation (float32): ``q`` (7) rad, ``qdot`` (7) rad/s, tool position (3) m, tool quaternion
-  (4, wxyz), tool linear (3) m/s and angular (3) rad/s velocity (``J qdot``); 27 values, plus
+* observation (float32): ``q`` (n) rad, ``qdot`` (n) rad/s of the arm's n joints, tool position
+  (3) m, tool quaternion (4, wxyz), tool linear (3) m/s and angular (3) rad/s velocity
+  (``J qdot``); 2n + 13 values (27 for a 7-joint arm), plus
   mechanism opening and handle (2, rad or m) with ``observe_mechanism``. The bounds are finite
   (joint limits + 0.2 rad, twice the joint speed limits, ...) and observations are clipped to
   them. Agents that want a normalised action space wrap the env in
@@ -58,7 +59,8 @@ import torch
 
 from torchdoor.controller import joint_torque
 from torchdoor.costs import CostConfig
-from torchdoor.kinematics import ArmKinematics, nullspace_projector
+from torchdoor.kinematics import nullspace_projector
+from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.sim.rollout import FAULT_NONE, fault_codes, safe_torque
 from torchdoor.sim.task import TaskSpec, load_task
 from torchdoor.sim.world import World
@@ -80,9 +82,18 @@ ENV_IDS: dict[str, str] = {
     "drawer": "torchdoor/Drawer-v0",
     "flap": "torchdoor/Flap-v0",
 }
-OBS_NAMES: tuple[str, ...] = (
-    *(f"q{i}" for i in range(7)),
-    *(f"qdot{i}" for i in range(7)),
+
+
+def observation_names(n_joints: int) -> tuple[str, ...]:
+    """Names of the observation's entries for an arm of ``n_joints`` joints."""
+    return (
+        *(f"q{i}" for i in range(n_joints)),
+        *(f"qdot{i}" for i in range(n_joints)),
+        *TOOL_OBS_NAMES,
+    )
+
+
+TOOL_OBS_NAMES: tuple[str, ...] = (
     "tool_x",
     "tool_y",
     "tool_z",
@@ -130,6 +141,8 @@ class DoorEnv(_EnvBase):
             ``configs/learn.yaml``); controller limits, null-space gains, timing, costs and
             physics come from it.
         render_size: ``(width, height)`` of rendered frames.
+        robot: the arm: a robot name (a file of ``configs/robots``), a path to a robot YAML, or
+            a :class:`RobotSpec` (default: the LWR4).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -143,6 +156,7 @@ class DoorEnv(_EnvBase):
         observe_mechanism: bool = False,
         config: Any = None,
         render_size: tuple[int, int] = (320, 240),
+        robot: str | Path | RobotSpec | None = None,
     ) -> None:
         if not HAVE_GYMNASIUM:  # pragma: no cover
             raise ImportError(
@@ -152,6 +166,7 @@ class DoorEnv(_EnvBase):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.task = task if isinstance(task, TaskSpec) else load_task(task)
+        self.robot = robot if isinstance(robot, RobotSpec) else load_robot(robot)
         self.cfg = _load_config(config)
         if episode_length is None:
             episode_length = self.cfg.rollout.episode_length
@@ -171,9 +186,11 @@ class DoorEnv(_EnvBase):
         self.max_torque = float(cc.max_torque)
         # the same inner loop as run_rollouts: the task's damping (and, for a task that learns
         # torques, the wrist armature of its World and the torque cap the damped wrist allows)
-        damping = rc.damping_for(self.task.learn_torques)
-        self.world = World(self.task, self.cfg.physics, dt=self.cfg.rollout.dt)
-        self._guard = rc.speed_guard_for(self.world.robot.velocity_limits)
+        damping = self.robot.damping_for(self.task.learn_torques)
+        self.world = World(self.task, self.cfg.physics, dt=self.cfg.rollout.dt, robot=self.robot)
+        self._guard = rc.speed_guard_for(
+            self.world.robot.velocity_limits, self.robot.speed_guard_damping
+        )
         if self.task.learn_torques:
             self.max_torque = min(
                 self.max_torque,
@@ -188,7 +205,7 @@ class DoorEnv(_EnvBase):
         n_act = 6 if self.learn_torques else 3
         high = np.array([self.max_force] * 3 + [self.max_torque] * (n_act - 3), dtype=np.float32)
         self.action_space = spaces.Box(-high, high, dtype=np.float32)
-        self.kin = ArmKinematics()
+        self.kin = self.robot.kinematics()
         r = self.world.robot
         # finite observation bounds (observations are clipped to them): joint limits + 0.2 rad,
         # twice the joint speed limits (a fault ends the episode at 1x), 3 m, 10 m/s, 50 rad/s
@@ -205,7 +222,9 @@ class DoorEnv(_EnvBase):
         self.observation_space = spaces.Box(
             self._obs_low.astype(np.float32), self._obs_high.astype(np.float32), dtype=np.float32
         )
-        self.obs_names = OBS_NAMES + (MECHANISM_OBS_NAMES if self.observe_mechanism else ())
+        self.obs_names = observation_names(self.robot.n_joints) + (
+            MECHANISM_OBS_NAMES if self.observe_mechanism else ()
+        )
         self._damping = list(damping)
         self._lower = r.lower + rc.joint_limit_margin
         self._upper = r.upper - rc.joint_limit_margin
@@ -353,7 +372,7 @@ class DoorEnv(_EnvBase):
             return None
         w, h = self.render_size
         if self._view is None:
-            target = list(self.task.position)
+            target = list(self.world.mechanism.position)
             target[1] *= 0.5
             self._view = pb.computeViewMatrixFromYawPitchRoll(target, 1.9, -60.0, -25.0, 0.0, 2)
             self._proj = pb.computeProjectionMatrixFOV(50.0, w / h, 0.05, 10.0)
@@ -406,4 +425,5 @@ def register_envs() -> list[str]:
 
 register_envs()
 
-__all__ = ["ENV_IDS", "HAVE_GYMNASIUM", "DoorEnv", "make_env", "register_envs"]
+__all__ = ["ENV_IDS", "HAVE_GYMNASIUM", "DoorEnv", "make_env", "observation_names",
+           "register_envs"]  # fmt: skip

@@ -34,9 +34,11 @@ from torchdoor.learner import (
     Config,
     CycleRecord,
     Learner,
+    config_from_mapping,
     is_run_file,
     load_config,
 )
+from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
 from torchdoor.sim.batched import BatchedSimulator, SharedSimulator, SimSetup, WorkerError
 from torchdoor.sim.task import TaskSpec, load_task, task_path
 from torchdoor.sim.world import GraspError, World
@@ -62,7 +64,12 @@ class RunResult:
 
 
 def summarize(
-    learner: Learner, task: TaskSpec, seed: int, wall_time: float, n_workers: int
+    learner: Learner,
+    task: TaskSpec,
+    seed: int,
+    wall_time: float,
+    n_workers: int,
+    robot: RobotSpec | None = None,
 ) -> dict[str, Any]:
     """The run's summary: success rate, roll-outs to learn per experiment, timings."""
     rtl = learner.rollouts_to_learn()
@@ -78,6 +85,7 @@ def summarize(
         "format": "torchdoor.summary/1",
         **provenance(),
         "task": task.name,
+        "robot": (robot or load_robot()).name,
         "experiments": learner.E,
         "rollouts": learner.rollout_index,
         "seed": seed,
@@ -105,9 +113,12 @@ def summarize(
     }
 
 
-def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) -> None:
+def save_policy(
+    learner: Learner, task: TaskSpec, config: Config, path: Path, robot: RobotSpec | None = None
+) -> None:
     """``policy.pt``: the policy of every experiment (weights and the phase tables of (22) it
-    is replayed with, :meth:`Learner.policy_plan`) plus the sampler, task and configuration."""
+    is replayed with, :meth:`Learner.policy_plan`) plus the sampler, task, robot and
+    configuration."""
     plan = learner.policy_plan()
     atomic_save(
         {
@@ -125,6 +136,7 @@ def save_policy(learner: Learner, task: TaskSpec, config: Config, path: Path) ->
                 else plan.clock,
             },
             "task": to_dict(task),
+            "robot": to_dict(robot or load_robot()),
             "config": to_dict(config),
             "sampler": learner.sampler.state_dict(),
             "rollouts_to_learn": learner.rollouts_to_learn(),
@@ -214,11 +226,18 @@ def _start_learner(
 
 
 def _write_run_files(
-    logdir: Path, task: TaskSpec, config: Config, experiments: int, workers: int, seed: int
+    logdir: Path,
+    task: TaskSpec,
+    config: Config,
+    experiments: int,
+    workers: int,
+    seed: int,
+    robot: RobotSpec,
 ) -> None:
-    """``config.yaml`` (usable as ``--config``) and ``task.yaml`` of the run."""
+    """``config.yaml`` (usable as ``--config``), ``task.yaml`` and ``robot.yaml`` of the run."""
     run_config = {
         "task": str(task.name),
+        "robot": robot.name,
         "experiments": experiments,
         "workers": workers,
         "seed": seed,
@@ -226,6 +245,7 @@ def _write_run_files(
     }
     (logdir / "config.yaml").write_text(yaml.safe_dump(run_config, sort_keys=False))
     (logdir / "task.yaml").write_text(yaml.safe_dump(to_dict(task), sort_keys=False))
+    (logdir / "robot.yaml").write_text(yaml.safe_dump(to_dict(robot), sort_keys=False))
 
 
 def _cycle_callbacks(
@@ -264,12 +284,13 @@ def _write_results(
     config: Config,
     summary: dict[str, Any],
     writer: Any,
+    robot: RobotSpec,
 ) -> None:
     """``summary.json``, ``policy.pt``, the paper's Fig. 2 and Fig. 4, and the hparams entry."""
     from torchdoor import monitor
 
     atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
-    save_policy(learner, task, config, logdir / "policy.pt")
+    save_policy(learner, task, config, logdir / "policy.pt", robot)
     if learner.history:
         monitor.save_figure(
             monitor.cost_figure(learner.history, f"{task.name}: terminal cost"),
@@ -293,7 +314,12 @@ def _write_results(
     if writer is not None:
         flat = _flatten(to_dict(config))
         flat.update(
-            {"task": task.name, "experiments": summary["experiments"], "seed": summary["seed"]}
+            {
+                "task": task.name,
+                "robot": robot.name,
+                "experiments": summary["experiments"],
+                "seed": summary["seed"],
+            }
         )
         metrics = {"hparam/success_rate": summary["success_rate"]}
         if summary["mean_rollouts_to_learn"] is not None:
@@ -312,8 +338,11 @@ def run(
     progress: bool = True,
     tensorboard: bool = True,
     simulator: SharedSimulator | None = None,
+    robot: RobotSpec | None = None,
 ) -> RunResult:
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
+
+    ``robot``: the arm (a robot file, :func:`torchdoor.robots.load_robot`; default the LWR4).
 
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
@@ -325,11 +354,12 @@ def run(
     """
     if simulator is not None:
         workers = simulator.n_workers
+    robot = robot or load_robot()
     _writable_folder(logdir)
     learner, elapsed_before = _start_learner(
         task, config, experiments, seed, logdir / "checkpoint.pt", resume
     )
-    _write_run_files(logdir, task, config, experiments, workers, seed)
+    _write_run_files(logdir, task, config, experiments, workers, seed, robot)
     writer = None
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter
@@ -340,9 +370,9 @@ def run(
             str(logdir), purge_step=learner.rollout_index + 1 if resume else None
         )
         monitor.log_layout(writer)
-    setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy)
+    setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy, robot)
     # an unreachable handle fails here, in one clear line
-    World(task, config.physics, dt=config.rollout.dt).close()
+    World(task, config.physics, dt=config.rollout.dt, robot=robot).close()
     total = config.learner.rollouts
     ckpt = _Checkpoint(logdir / "checkpoint.pt", learner, elapsed_before)
     interrupted: str | None = None
@@ -377,8 +407,8 @@ def run(
             f"interrupted ({interrupted}); checkpoint of {ckpt.saved_at} complete roll-outs "
             f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
         )
-    summary = summarize(learner, task, seed, ckpt.elapsed(), workers)
-    _write_results(logdir, learner, task, config, summary, writer)
+    summary = summarize(learner, task, seed, ckpt.elapsed(), workers, robot)
+    _write_results(logdir, learner, task, config, summary, writer, robot)
     if writer is not None:
         writer.close()
     return RunResult(summary=summary, learner=learner, logdir=logdir)
@@ -403,6 +433,7 @@ def format_table(summary: dict[str, Any]) -> str:
     rtl = f"{m:.1f} ± {s:.1f}" if m is not None else "never"
     rows = [
         ("task", summary["task"]),
+        ("robot", summary.get("robot", DEFAULT_ROBOT)),
         ("experiments x roll-outs", f"{summary['experiments']} x {summary['rollouts']}"),
         ("success rate", f"{100 * summary['success_rate']:.0f} %"),
         ("roll-outs to learn (mean ± std)", rtl),
@@ -420,6 +451,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--task",
         default=None,
         help="a file of configs/tasks (name) or a path to a task YAML (default door)",
+    )
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="a file of configs/robots (name: lwr4, iiwa, panda) or a path to a robot YAML "
+        "(default lwr4)",
     )
     p.add_argument(
         "--experiments", type=int, default=None, help="independent experiments E (default 8)"
@@ -515,12 +552,19 @@ def _given(cli: int | None, saved: int | None, default: int) -> int:
 
 
 def _run_config(path: Path) -> dict[str, Any]:
-    """The task, experiments, seed and workers of a run's ``config.yaml`` (``{}`` for a
+    """The task, robot, experiments, seed and workers of a run's ``config.yaml`` (``{}`` for a
     settings file such as learn.yaml)."""
     data = load_yaml(path)
     if not is_run_file(data):
         return {}
-    return {k: data.get(k) for k in ("task", "experiments", "seed", "workers")}
+    return {k: data.get(k) for k in ("task", "robot", "experiments", "seed", "workers")}
+
+
+def _run_robot(folder: Path, name: str | None) -> RobotSpec:
+    """The robot of a run folder: its ``robot.yaml``, else the one named in its config.yaml
+    (a run of a release before robot files: the LWR4)."""
+    file = folder / "robot.yaml"
+    return load_robot(file if file.is_file() else name)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -543,7 +587,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.resume is not None:
             saved = load_yaml(args.resume / "config.yaml")
-            config = from_mapping(Config, saved["config"], source=args.resume / "config.yaml")
+            config = config_from_mapping(saved["config"], source=args.resume / "config.yaml")
             task = (
                 load_task(args.resume / "task.yaml")
                 if (args.resume / "task.yaml").is_file()
@@ -551,6 +595,12 @@ def main(argv: list[str] | None = None) -> int:
             )
             experiments, seed = saved["experiments"], saved["seed"]
             workers = _given(args.workers, saved.get("workers"), 2)
+            if args.robot is not None:
+                raise ConfigError(
+                    "a resumed run keeps its robot (robot.yaml in the run folder)",
+                    source="--robot",
+                )
+            robot = _run_robot(args.resume, saved.get("robot"))
             if args.rollouts is not None:  # continue a finished run for more roll-outs
                 data = to_dict(config)
                 data["learner"]["rollouts"] = args.rollouts
@@ -569,6 +619,10 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 task_path(args.task or "door")
                 task = load_task(args.task or "door")
+            if args.robot is None and run_file:
+                robot = _run_robot(Path(args.config).parent, run_file.get("robot"))
+            else:
+                robot = load_robot(args.robot)
             experiments = _given(args.experiments, run_file.get("experiments"), 8)
             workers = _given(args.workers, run_file.get("workers"), 2)
             seed = _given(args.seed, run_file.get("seed"), 0)
@@ -576,8 +630,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigError("must be >= 1", source="--experiments")
             if workers < 0:
                 raise ConfigError("must be >= 0", source="--workers")
+            arm = "" if robot.name == DEFAULT_ROBOT else f"-{robot.name}"
             logdir = args.logdir or (
-                Path("runs") / f"{task.name}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+                Path("runs") / f"{task.name}{arm}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
             )
             held = [f for f in ("checkpoint.pt", "summary.json") if (logdir / f).exists()]
             if held:
@@ -595,6 +650,7 @@ def main(argv: list[str] | None = None) -> int:
             logdir,
             resume=args.resume is not None,
             progress=not args.no_progress,
+            robot=robot,
         )
     except (ConfigError, GraspError) as exc:
         print(f"error: {exc}", file=sys.stderr)

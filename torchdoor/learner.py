@@ -20,12 +20,11 @@ import torch
 from torch import Tensor
 
 from torchdoor.agent import PolicyConfig
-from torchdoor.config import apply_overrides, from_mapping, load_yaml, require
+from torchdoor.config import ConfigError, apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
 from torchdoor.costs import CostConfig, rollout_costs
 from torchdoor.interface import (
     FAULT_NONE,
-    FLANGE_INERTIA,
     PhysicsSettings,
     RolloutConfig,
     RolloutPlan,
@@ -177,30 +176,6 @@ class Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     costs: CostConfig = field(default_factory=CostConfig)
     physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-
-    def __post_init__(self) -> None:
-        # explicit damping of the bare flange (force-only tasks without the armature) is stable
-        # at dt only below 2 I / dt
-        rc, ph = self.rollout, self.physics
-        guard = rc.speed_guard_damping[6]
-        bare = 2 * FLANGE_INERTIA / rc.dt
-        require(
-            ph.wrist_armature_everywhere or guard < bare,
-            "rollout.speed_guard_damping",
-            f"{guard} N m s/rad on the last joint needs physics.wrist_armature_everywhere: true "
-            f"(the bare flange is stable only below 2 I / dt = {bare:.3g} at dt = {rc.dt} s); "
-            "set its last value to 0 to keep the URDF's wrist",
-        )
-        # the speed guard is a switched explicit damping: it settles without chattering only
-        # while the armature-loaded last joint's total damping stays below I / dt
-        loaded = (FLANGE_INERTIA + ph.wrist_armature) / rc.dt
-        d_max = guard + max(rc.joint_damping[6], rc.torque_joint_damping[6])
-        require(
-            d_max < loaded,
-            "rollout.speed_guard_damping",
-            f"{d_max:.3g} N m s/rad on the last joint (its speed guard + D) chatters at "
-            f"rollout.dt = {rc.dt} s: the guard settles only below I / dt = {loaded:.3g}",
-        )
 
 
 class Simulator(Protocol):
@@ -659,6 +634,38 @@ def is_run_file(data: Any) -> bool:
     return isinstance(data, dict) and isinstance(data.get("config"), dict) and "seed" in data
 
 
+MOVED_TO_ROBOT = {
+    ("rollout", "joint_damping"): ("joint_damping", (2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.04)),
+    ("rollout", "torque_joint_damping"): ("torque_joint_damping", (2, 2, 1, 1, 0.5, 0.3, 0.5)),
+    ("rollout", "speed_guard_damping"): ("speed_guard_damping", (10, 10, 5, 5, 2.5, 1.5, 2.0)),
+    ("physics", "wrist_armature"): ("armature", 0.005),
+    ("physics", "wrist_armature_everywhere"): ("armature", True),
+}
+"""Settings that were the LWR4's inside the learner's file before robot files, with the value
+the LWR4's robot file now holds: a run folder of that release resumes where it holds these."""
+
+
+def config_from_mapping(data: dict[str, Any], source: str | Path) -> Config:
+    """:class:`Config` from a parsed mapping; a settings key that moved to the robot files is
+    dropped where it holds the LWR4's value (a run of an earlier release) and refused with
+    where it went otherwise."""
+    for (section, key), (robot_key, lwr4) in MOVED_TO_ROBOT.items():
+        part = data.get(section)
+        if not isinstance(part, dict) or key not in part:
+            continue
+        value = part[key]
+        value = tuple(value) if isinstance(value, list) else value
+        if value != lwr4:
+            raise ConfigError(
+                f"moved to the robot files: set '{robot_key}' in a robot YAML "
+                "(configs/robots/*.yaml, docs/robot_schema.md) and pass it with --robot",
+                source=source,
+                key=f"{section}.{key}",
+            )
+        del part[key]
+    return from_mapping(Config, data, source=source)
+
+
 def load_config(
     path: str | Path | None = DEFAULT_CONFIG, overrides: list[str] | None = None
 ) -> Config:
@@ -675,4 +682,4 @@ def load_config(
     if overrides:
         apply_overrides(data, overrides)
         source += " + --set"
-    return from_mapping(Config, data, source=source)
+    return config_from_mapping(data, source)

@@ -1,4 +1,4 @@
-"""Where torchdoor finds its data files: the LWR4 URDF and the configs (learn.yaml, tasks).
+"""Where torchdoor finds its data files: the LWR4 URDF and the configs (learn.yaml, tasks, robots).
 
 They live at the top of the repository (``urdf/``, ``configs/``) and are shipped inside the
 package: ``pyproject.toml`` maps them to ``torchdoor.urdf`` and ``torchdoor.configs``, so a
@@ -33,4 +33,5 @@ def _folder(package: str, repo_name: str, marker: str) -> Path:
 URDF_DIR = _folder("torchdoor.urdf", "urdf", "lwr4.urdf")
 CONFIGS_DIR = _folder("torchdoor.configs", "configs", "learn.yaml")
 TASKS_DIR = CONFIGS_DIR / "tasks"
+ROBOTS_DIR = CONFIGS_DIR / "robots"
 LWR4_URDF = URDF_DIR / "lwr4.urdf"

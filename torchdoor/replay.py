@@ -1,7 +1,9 @@
 """``python -m torchdoor.replay DIR``: play a saved policy (greedy: learned forces only).
 
 With ``--gui`` it opens the PyBullet GUI (needs a display); otherwise it renders the roll-out
-off-screen with PyBullet's software renderer and writes an animated GIF.
+off-screen with PyBullet's software renderer and writes an animated GIF. The policy runs on the
+arm it was learned with (``policy.pt`` records it), or on another with ``--robot``: a policy is a
+wrench profile in the base frame, so it can be tried on any arm that reaches the task.
 
 Example::
 
@@ -21,16 +23,17 @@ import torch
 
 from torchdoor.config import ConfigError, from_mapping
 from torchdoor.interface import RolloutPlan
-from torchdoor.kinematics import ArmKinematics
-from torchdoor.learner import Config
+from torchdoor.learner import Config, config_from_mapping
+from torchdoor.robots import RobotSpec, load_robot, robot_from_mapping
 from torchdoor.sim.rollout import RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec
 from torchdoor.sim.world import World
 from torchdoor.storage import POLICY_FORMAT, load_tensors
 
 
-def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
-    """Read ``policy.pt`` (a file or the run folder holding it)."""
+def load_policy(path: Path) -> tuple[dict, TaskSpec, Config, RobotSpec]:
+    """Read ``policy.pt`` (a file or the run folder holding it): its tensors, task, settings
+    and robot (the LWR4 for a file of a release before robot files)."""
     path = path / "policy.pt" if path.is_dir() else path
     if not path.is_file():
         raise ConfigError("no policy.pt here (run python -m torchdoor.learn first)", source=path)
@@ -42,8 +45,10 @@ def load_policy(path: Path) -> tuple[dict, TaskSpec, Config]:
             source=path,
         )
     task = from_mapping(TaskSpec, data["task"], source=f"{path}:task")
-    config = from_mapping(Config, data["config"], source=f"{path}:config")
-    return data, task, config
+    config = config_from_mapping(data["config"], source=f"{path}:config")
+    saved = data.get("robot")
+    robot = load_robot() if saved is None else robot_from_mapping(saved, f"{path}:robot")
+    return data, task, config, robot
 
 
 def greedy_plan(data: dict, config: Config, experiment: int) -> RolloutPlan:
@@ -72,16 +77,19 @@ def replay(
     gif: Path | None = None,
     fps: int = 10,
     size: tuple[int, int] = (320, 240),
+    robot: RobotSpec | None = None,
 ) -> tuple[RolloutResult, int]:
-    """Play experiment ``experiment`` of a saved run; returns the result and frames written."""
-    data, task, config = load_policy(run_dir)
-    world = World(task, config.physics, gui=gui, dt=config.rollout.dt)
-    kin = ArmKinematics()
+    """Play experiment ``experiment`` of a saved run; returns the result and frames written.
+    ``robot``: the arm to play it on (default: the one it was learned with)."""
+    data, task, config, learned_on = load_policy(run_dir)
+    robot = robot or learned_on
+    world = World(task, config.physics, gui=gui, dt=config.rollout.dt, robot=robot)
+    kin = robot.kinematics()
     plan = greedy_plan(data, config, experiment)
     frames = []
     every = max(1, round(1.0 / (fps * config.rollout.outer_dt)))
     # look at the middle between the robot's base and the mechanism, from the robot's left rear
-    target = [0.5 * task.position[0], 0.5 * task.position[1], 0.5 * task.position[2]]
+    target = [0.5 * p for p in world.mechanism.position]
     view = pb.computeViewMatrixFromYawPitchRoll(target, 2.3, -50.0, -20.0, 0.0, 2)
     proj = pb.computeProjectionMatrixFOV(50.0, size[0] / size[1], 0.05, 10.0)
 
@@ -130,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
         "--gif", type=Path, default=None, help="write an animated GIF (default: RUN/replay.gif)"
     )
     p.add_argument("--fps", type=int, default=10)
+    p.add_argument(
+        "--robot", default=None, help="play it on this arm (name or YAML; default: the run's)"
+    )
     args = p.parse_args(argv)
     gif = args.gif
     if gif is None and not args.gui:
@@ -137,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
             args.run if args.run.is_dir() else args.run.parent
         ) / f"replay_e{args.experiment}.gif"
     try:
-        result, n = replay(args.run, args.experiment, args.gui, gif, args.fps)
+        robot = None if args.robot is None else load_robot(args.robot)
+        result, n = replay(args.run, args.experiment, args.gui, gif, args.fps, robot=robot)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -146,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         "--tasks", nargs="+", default=None, help="task names, YAML files or folders (default: all)"
     )
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", type=Path, default=Path("reports"))
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
@@ -163,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
             args.experiments,
             args.rollouts,
             None if args.config == DEFAULT_CONFIG else args.config,
+            robot=args.robot,
         )
         config = trials[0].load_config()
         args.out.mkdir(parents=True, exist_ok=True)
@@ -187,8 +189,10 @@ def main(argv: list[str] | None = None) -> int:
             summaries.setdefault(r.trial.task_name, []).append(r.summary)
     rows = task_rows(summaries, args.rollouts)
     overrides = " + " + " ".join(args.overrides) if args.overrides else ""
+    arm = trials[0].load_robot()
     text = (
-        f"Protocol: {args.experiments} experiments x {args.rollouts} roll-outs per task and "
+        f"Protocol ({arm.name}: {arm.description}): "
+        f"{args.experiments} experiments x {args.rollouts} roll-outs per task and "
         f"seed, seeds {args.seeds}, {args.workers} worker processes, greedy evaluation after "
         f"every {config.learner.greedy_every} roll-out(s); one set of learner settings "
         f"({args.config.name}{overrides}) for every task.\n\n{markdown(rows, args.rollouts)}\n\n"

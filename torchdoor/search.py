@@ -99,7 +99,15 @@ def evaluate(setting: dict[str, Any], plan: dict[str, Any]) -> None:
         rtl: list[int | None] = []
         for seed in plan["seeds"]:
             trial = Trial(
-                task, name, seed, grid, tuple(plan["fixed"]), plan["experiments"], plan["rollouts"]
+                task,
+                name,
+                seed,
+                grid,
+                tuple(plan["fixed"]),
+                plan["experiments"],
+                plan["rollouts"],
+                robot=plan["robot"],
+                robot_digest=plan["robot_digest"],
             )
             summary = finished(trial, out) or run_trial(trial, plan["workers"], str(out))["summary"]
             rtl += summary["rollouts_to_learn"]
@@ -129,11 +137,14 @@ def run_search(
     out: Path,
     address: str | None = None,
     search_seed: int = 0,
+    robot: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run the search; one row per sampled setting (sorted by score), also written to
-    ``out/search.csv`` and ``out/search.md``."""
+    ``out/search.csv`` and ``out/search.md``. ``robot``: the arm (default: the LWR4)."""
     from torchdoor.sim.task import expand_tasks, load_task
-    from torchdoor.sweep import ray_session
+    from torchdoor.sweep import plan_trials, ray_session
+
+    arm = plan_trials(tasks[:1] if tasks else None, [0], [], list(fixed), robot=robot)[0]
 
     space = load_space(space_path)
     names = [str(t) for t in expand_tasks(tasks)]
@@ -145,6 +156,8 @@ def run_search(
         "rollouts": rollouts,
         "workers": workers,
         "out": str(out.resolve()),
+        "robot": arm.robot,
+        "robot_digest": arm.robot_digest,
     }
     try:
         from ray import tune

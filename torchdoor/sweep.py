@@ -9,6 +9,8 @@ uses (its simulation worker processes, ``--workers``, at least one), so a 2-core
 right number at once and a cluster packs its nodes.
 
 * ``--tasks``: built-in names, task YAML paths, or folders of YAML files.
+* ``--robot``: the arm of every trial (a name of ``configs/robots`` or a robot YAML; default
+  the LWR4).
 * ``--grid key=v1,v2,...`` (repeatable): the cartesian product of every grid key's values; any
   key ``--set`` accepts. ``--set key=value`` (repeatable): fixed overrides for every trial.
 * no ``--address``: a local Ray instance is started and stopped by the command;
@@ -51,9 +53,11 @@ from pathlib import Path
 from typing import Any
 
 from torchdoor.config import ConfigError
+from torchdoor.robots import DEFAULT_ROBOT
 from torchdoor.stats import markdown_table, mean_interval, wilson
 
 RESULT_FIELDS = [
+    "robot",
     "success_rate",
     "learned",
     "experiments",
@@ -78,6 +82,8 @@ class Trial:
     rollouts: int = 20
     config: str = ""  # learner settings YAML ("" = the shipped learn.yaml)
     config_digest: str = ""  # sha1 of that file's text, so an edited file is a new trial
+    robot: str = ""  # robot name or YAML path ("" = the default arm, the LWR4)
+    robot_digest: str = ""  # sha1 of the robot file's text (a path), so an edit is a new trial
 
     @property
     def overrides(self) -> list[str]:
@@ -85,13 +91,21 @@ class Trial:
 
     @property
     def trial_id(self) -> str:
-        """``<task>-s<seed>-<hash>``: the hash names the task file, the settings file and its
-        overrides, the grid point and the protocol (experiments x roll-outs)."""
-        key = json.dumps(
-            [self.task, self.overrides, self.experiments, self.rollouts, self.config_digest],
-            sort_keys=True,
-        )
-        return f"{self.task_name}-s{self.seed}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
+        """``<task>[-<robot>]-s<seed>-<hash>``: the hash names the task file, the robot, the
+        settings file and its overrides, the grid point and the protocol (experiments x
+        roll-outs). The default arm adds nothing (its trials keep the names they had)."""
+        fields: list = [self.task, self.overrides, self.experiments, self.rollouts,
+                        self.config_digest]  # fmt: skip
+        if self.robot:
+            fields += [self.robot, self.robot_digest]
+        key = json.dumps(fields, sort_keys=True)
+        arm = f"-{Path(self.robot).stem}" if self.robot else ""
+        return f"{self.task_name}{arm}-s{self.seed}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
+
+    def load_robot(self):  # -> torchdoor.robots.RobotSpec
+        from torchdoor.robots import load_robot
+
+        return load_robot(self.robot or None)
 
     def load_config(self):  # -> torchdoor.learner.Config
         """The trial's settings: its YAML (or the shipped one) + overrides + roll-outs."""
@@ -116,6 +130,7 @@ class TrialResult:
         row.update(dict(self.trial.grid))
         row.update(
             {
+                "robot": s.get("robot", Path(self.trial.robot).stem or DEFAULT_ROBOT),
                 "success_rate": s.get("success_rate", ""),
                 "learned": learned if s else "",
                 "experiments": s.get("experiments", ""),
@@ -152,10 +167,13 @@ def plan_trials(
     experiments: int = 20,
     rollouts: int = 20,
     config: str | Path | None = None,
+    robot: str | Path | None = None,
 ) -> list[Trial]:
     """Every (task, grid point, seed), each checked to load (a bad key fails here, at once).
 
-    ``config`` is a learner settings YAML (default: the shipped ``learn.yaml``)."""
+    ``config`` is a learner settings YAML (default: the shipped ``learn.yaml``); ``robot`` the
+    arm of every trial (default: the LWR4)."""
+    from torchdoor.robots import load_robot, robot_path
     from torchdoor.sim.task import expand_tasks, load_task
 
     names = [str(t) for t in expand_tasks(tasks)]
@@ -163,16 +181,17 @@ def plan_trials(
     cfg_path, digest = "", ""
     if config is not None:
         cfg_path = str(config)
-        try:
-            digest = hashlib.sha1(Path(config).read_bytes()).hexdigest()[:12]
-        except OSError as exc:
-            raise ConfigError(f"cannot read it ({exc.strerror})", source=config) from None
+        digest = _digest(config)
+    arm, arm_digest = "", ""
+    if robot is not None and str(robot) != DEFAULT_ROBOT:
+        load_robot(robot)  # checks the file against its URDF, now
+        arm, arm_digest = str(robot), _digest(robot_path(robot))
     keys = [k for k, _ in grid]
     points = list(itertools.product(*(vals for _, vals in grid))) if grid else [()]
     trials = []
     for point in points:
         pairs = tuple(zip(keys, point, strict=True))
-        proto = (tuple(fixed), experiments, rollouts, cfg_path, digest)
+        proto = (tuple(fixed), experiments, rollouts, cfg_path, digest, arm, arm_digest)
         Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
         for task in names:
             for seed in seeds:
@@ -202,8 +221,17 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
         progress=False,
         tensorboard=True,
         simulator=simulator,
+        robot=trial.load_robot(),
     )
     return {"summary": res.summary, "node": socket.gethostname()}
+
+
+def _digest(path: str | Path) -> str:
+    """sha1 (12 hex digits) of a file's bytes; a :class:`ConfigError` naming it if unreadable."""
+    try:
+        return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:12]
+    except OSError as exc:
+        raise ConfigError(f"cannot read it ({exc.strerror})", source=path) from None
 
 
 def finished(trial: Trial, out: Path) -> dict[str, Any] | None:
@@ -374,6 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2")
     p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     p.add_argument("-e", "--experiments", type=int, default=20)
     p.add_argument("-r", "--rollouts", type=int, default=20)
     p.add_argument("--workers", type=int, default=1, help="simulation processes per trial")
@@ -404,6 +433,7 @@ def _search(args: argparse.Namespace) -> int:
         args.out,
         args.address,
         args.search_seed,
+        args.robot,
     )
     print((args.out / "search.md").read_text())
     failed = [r for r in rows if str(r["status"]).startswith("failed")]
@@ -427,7 +457,13 @@ def main(argv: list[str] | None = None) -> int:
             return _search(args)
         grid = parse_grid(args.grid)
         trials = plan_trials(
-            args.tasks, args.seeds, grid, args.fixed, args.experiments, args.rollouts
+            args.tasks,
+            args.seeds,
+            grid,
+            args.fixed,
+            args.experiments,
+            args.rollouts,
+            robot=args.robot,
         )
         args.out.mkdir(parents=True, exist_ok=True)
         keys = [k for k, _ in grid]

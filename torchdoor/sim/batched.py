@@ -25,7 +25,7 @@ import multiprocessing as mp
 import os
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -35,6 +35,7 @@ import torch
 from torchdoor.agent import PolicyConfig
 from torchdoor.controller import ControllerConfig
 from torchdoor.interface import RolloutPlan
+from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
 from torchdoor.sim.task import TaskSpec
 from torchdoor.sim.world import PhysicsSettings, World
@@ -48,13 +49,16 @@ class WorkerError(RuntimeError):
 
 @dataclass(frozen=True)
 class SimSetup:
-    """Everything a worker needs to build its worlds and run roll-outs (picklable)."""
+    """Everything a worker needs to build its worlds and run roll-outs (picklable).
+
+    ``robot``: the arm (default: the LWR4's robot file)."""
 
     task: TaskSpec
     physics: PhysicsSettings
     rollout: RolloutConfig
     controller: ControllerConfig
     policy: PolicyConfig
+    robot: RobotSpec = field(default_factory=load_robot)
 
 
 def _plan_to_numpy(plan: RolloutPlan) -> dict[str, Any]:
@@ -83,13 +87,12 @@ class _LocalShare:
     """K worlds and their kinematics in the current process."""
 
     def __init__(self, setup: SimSetup, n_worlds: int) -> None:
-        from torchdoor.kinematics import ArmKinematics
-
         self.setup = setup
         self.worlds = [
-            World(setup.task, setup.physics, dt=setup.rollout.dt) for _ in range(n_worlds)
+            World(setup.task, setup.physics, dt=setup.rollout.dt, robot=setup.robot)
+            for _ in range(n_worlds)
         ]
-        self.kin = ArmKinematics()
+        self.kin = setup.robot.kinematics()
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
         """One roll-out per row of ``plan`` (at most K), on the first worlds."""

@@ -6,7 +6,7 @@ still be a poor one: turned 10 degrees toward the robot, the cabinet door's rest
 has a Jacobian whose smallest singular value is 0.035-0.06 over the opening (0.14-0.17 facing the
 robot), so forces along some directions barely move the tool. :func:`motion_margin` measures
 that: the arm follows the grip point through the unlatching and opening motion (damped least
-squares from the grasp), and the margin is the smallest singular value of the (6, 7) Jacobian and
+squares from the grasp), and the margin is the smallest singular value of the (6, n) Jacobian and
 the smallest distance to a joint limit met on the way. :func:`plan_grasp` keeps the task's
 rest-pose solution when its margin is enough and otherwise searches the arm's redundancy
 (IK seeds spread over base yaw, upper-arm roll and wrist flip) for the configuration with the
@@ -18,12 +18,14 @@ PyBullet only (the world's client); base frame, metres, radians, quaternions xyz
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
 
 from torchdoor.config import require
+from torchdoor.robots import IKSeedSpec
 from torchdoor.sim.mechanism import Mechanism
 from torchdoor.sim.robot import Robot
 
@@ -36,7 +38,7 @@ class GraspMarginSpec:
     """When a grasp is good enough, and how the margin is sampled.
 
     Attributes:
-        min_sigma: smallest singular value of the tool Jacobian (6, 7) required over the
+        min_sigma: smallest singular value of the tool Jacobian (6, n) required over the
             motion (mixed units: m/rad for the linear rows, 1 for the angular ones).
         min_limit: smallest distance (rad) to a joint limit required over the motion.
         waypoints: poses sampled along the motion (the unlatched handle, then the opening
@@ -63,7 +65,7 @@ class GraspMargin:
     """Margin of one arm configuration over the mechanism's motion.
 
     Attributes:
-        sigma: smallest singular value of the (6, 7) Jacobian met on the way.
+        sigma: smallest singular value of the (6, n) Jacobian met on the way.
         limit: smallest distance to a joint limit met on the way (rad).
         track_error: worst tool-to-grip distance while following the motion (m).
     """
@@ -108,7 +110,7 @@ def solve_ik(
     iterations: int = 200,
     tolerance: float = 1e-3,
 ) -> np.ndarray:
-    """Arm configuration (7,) rad with the tool at ``target_pos`` / ``target_orn`` (xyzw).
+    """Arm configuration (n,) rad with the tool at ``target_pos`` / ``target_orn`` (xyzw).
 
     PyBullet's damped least-squares IK seeded with ``seed``, then refined on the full pose with
     the null space pulling toward ``seed``; joints stay ``LIMIT_MARGIN`` inside their limits.
@@ -193,7 +195,7 @@ def motion_poses(
 def motion_margin(
     robot: Robot, q: np.ndarray, poses: list[tuple[np.ndarray, np.ndarray]], steps: int = 50
 ) -> GraspMargin:
-    """Margin of configuration ``q`` (7,) while the tool follows ``poses`` (damped LS from q)."""
+    """Margin of configuration ``q`` (n,) while the tool follows ``poses`` (damped LS from q)."""
     q = np.asarray(q, dtype=float).copy()
     sigma, limit, worst = math.inf, math.inf, 0.0
     for target, rot in poses:
@@ -218,23 +220,38 @@ def motion_margin(
     return GraspMargin(sigma=sigma, limit=limit, track_error=worst)
 
 
-def ik_seeds(rest: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
-    """IK seeds spread over the arm's redundancy around ``rest`` (7,) rad, deterministic order.
+def random_seeds(lower: np.ndarray, upper: np.ndarray, n: int) -> Iterator[np.ndarray]:
+    """``n`` IK seeds (n,) rad drawn uniformly ``LIMIT_MARGIN`` inside the joint limits, the
+    same for every call (a generator seeded with 0): the search's last resort for an arm whose
+    redundancy the structured seeds of :func:`ik_seeds` do not span."""
+    rng = np.random.default_rng(0)
+    for _ in range(n):
+        yield rng.uniform(lower + LIMIT_MARGIN, upper - LIMIT_MARGIN)
 
-    Base yaw (joint 1) offsets of 0, +-0.3, +-0.6 rad, upper-arm roll (joint 3) offsets of 0 and
-    +-0.8 rad, and each with the wrist flipped (joints 5 and 7 turned by pi, joint 6 mirrored),
-    the other branch of a spherical wrist; clipped ``LIMIT_MARGIN`` inside the limits.
+
+def ik_seeds(
+    rest: np.ndarray, lower: np.ndarray, upper: np.ndarray, roles: IKSeedSpec | None = None
+) -> list[np.ndarray]:
+    """IK seeds spread over the arm's redundancy around ``rest`` (n,) rad, deterministic order.
+
+    Base yaw offsets of 0, +-0.3, +-0.6 rad, upper-arm roll offsets of 0 and +-0.8 rad, and
+    each with the wrist flipped (the first and last wrist joints turned by pi, the middle one
+    mirrored), the other branch of a spherical wrist; clipped ``LIMIT_MARGIN`` inside the limits.
+    ``roles`` names the joints (default: the LWR4's, joints 1 and 3, wrist 5-6-7); an arm
+    without ``flip_joints`` gets no flipped seeds.
     """
+    roles = roles or IKSeedSpec()
     out = []
-    for flip in (False, True):
+    for flip in (False, True) if roles.flip_joints else (False,):
         for d3 in (0.0, 0.8, -0.8):
             for d1 in (0.0, 0.3, -0.3, 0.6, -0.6):
                 q = np.asarray(rest, dtype=float).copy()
-                q[0] += d1
-                q[2] += d3
+                q[roles.yaw_joint] += d1
+                q[roles.roll_joint] += d3
                 if flip:
-                    q[4] += math.pi if q[4] <= 0 else -math.pi
-                    q[5] = -q[5]
-                    q[6] += math.pi if q[6] <= 0 else -math.pi
+                    a, b, c = roles.flip_joints
+                    q[a] += math.pi if q[a] <= 0 else -math.pi
+                    q[b] = -q[b]
+                    q[c] += math.pi if q[c] <= 0 else -math.pi
                 out.append(np.clip(q, lower + LIMIT_MARGIN, upper - LIMIT_MARGIN))
     return out

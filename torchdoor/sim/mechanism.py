@@ -123,10 +123,17 @@ def write_mechanism_urdf(task: TaskSpec) -> Path:
     return path
 
 
-def mechanism_base_pose(task: TaskSpec) -> tuple[list[float], list[float]]:
-    """Pose of the mechanism frame in the robot's base frame: position (m), quaternion (xyzw)."""
+def mechanism_base_pose(
+    task: TaskSpec, base_position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+) -> tuple[list[float], list[float]]:
+    """Pose of the mechanism frame in the robot's base frame: position (m), quaternion (xyzw).
+
+    ``base_position``: where the arm's base sits in the frame task files are written in (the
+    robot file's ``base_position``, m); the mechanism is at ``task.position - base_position``.
+    """
     yaw = math.radians(task.yaw_deg)
-    return list(task.position), [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
+    pos = [p - b for p, b in zip(task.position, base_position, strict=True)]
+    return pos, [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
 
 
 class Mechanism:
@@ -135,10 +142,17 @@ class Mechanism:
     Joint coordinates are the task's: 0 is closed / at rest, positive opens / unlatches.
     """
 
-    def __init__(self, client: int, task: TaskSpec, urdf_path: Path) -> None:
+    def __init__(
+        self,
+        client: int,
+        task: TaskSpec,
+        urdf_path: Path,
+        base_position: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
         self.client = client
         self.task = task
-        pos, orn = mechanism_base_pose(task)
+        pos, orn = mechanism_base_pose(task, base_position)
+        self.position = pos  # the mechanism frame in the robot's base frame (m)
         self.body = pb.loadURDF(
             str(urdf_path),
             pos,

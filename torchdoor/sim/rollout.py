@@ -45,8 +45,8 @@ def safe_torque(damping: np.ndarray, velocity_limits: np.ndarray) -> float:
     direction: exploration alone never trips the velocity fault.
 
     Args:
-        damping: inner-loop damping D (7,) N m s/rad.
-        velocity_limits: joint speed limits (7,) rad/s.
+        damping: inner-loop damping D (n,) N m s/rad.
+        velocity_limits: joint speed limits (n,) rad/s.
     """
     return float(SAFE_SPEED_FRACTION * np.min(np.asarray(damping) * np.asarray(velocity_limits)))
 
@@ -61,15 +61,15 @@ def fault_codes(
     velocity_limit: np.ndarray,
     max_grasp_error: float,
 ) -> np.ndarray:
-    """Fault code (n,) of n worlds after a step: the first that applies, in the order
+    """Fault code (w,) of w worlds after a step: the first that applies, in the order
     non-finite state, joint speed, joint limit, grasp slip (``FAULT_NONE`` if none).
 
     Args:
-        q: joint positions (n, 7) rad; qd: joint speeds (n, 7) rad/s.
-        opening: mechanism opening (n,) rad or m (a NaN is a non-finite state).
-        grasp_error: tool-to-grip distance (n,) m.
-        lower, upper: joint limits with the roll-out's margin (7,) rad.
-        velocity_limit: joint speed limits (7,) rad/s. max_grasp_error: m.
+        q: joint positions (w, n) rad of w worlds; qd: joint speeds (w, n) rad/s.
+        opening: mechanism opening (w,) rad or m (a NaN is a non-finite state).
+        grasp_error: tool-to-grip distance (w,) m.
+        lower, upper: joint limits with the roll-out's margin (n,) rad.
+        velocity_limit: joint speed limits (n,) rad/s. max_grasp_error: m.
     """
     finite = np.isfinite(q).all(1) & np.isfinite(qd).all(1) & np.isfinite(opening)
     with np.errstate(invalid="ignore"):  # NaN compares false: the first test catches it
@@ -97,7 +97,7 @@ def run_rollouts(
 
     Args:
         worlds: K worlds of the same task.
-        kin: batched kinematics of the arm (float32).
+        kin: batched kinematics of the worlds' arm (float32, ``RobotSpec.kinematics``).
         plan: the learner's plan for these K worlds.
         rollout, controller, policy: configuration.
         on_outer_step: called as ``f(step, t)`` after every outer step (e.g. to grab frames).
@@ -112,8 +112,8 @@ def run_rollouts(
     task = worlds[0].task
     for w in worlds:
         w.reset()
-    damping = np.asarray(rollout.damping_for(task.learn_torques), dtype=float)
     robot = worlds[0].robot
+    damping = np.asarray(robot.spec.damping_for(task.learn_torques), dtype=float)
     max_torque = controller.max_torque
     if task.learn_torques:
         # a task that learns torques gets the torque law (11) as its exploration process too,
@@ -138,7 +138,7 @@ def run_rollouts(
     lower = robot.lower + rollout.joint_limit_margin
     upper = robot.upper - rollout.joint_limit_margin
     vel_lim = robot.velocity_limits * rollout.velocity_factor
-    guard = rollout.speed_guard_for(robot.velocity_limits)
+    guard = rollout.speed_guard_for(robot.velocity_limits, robot.spec.speed_guard_damping)
     opl = rollout.outer_per_learn
 
     # recorded signals, numpy while stepping (per-world tensor indexing costs more than physics)
@@ -164,8 +164,8 @@ def run_rollouts(
     grasp_err = np.zeros(K, dtype=np.float32)
     active = np.ones(K, dtype=bool)
     n_outer = T * opl
-    q = np.zeros((K, 7))
-    qd = np.zeros((K, 7))
+    q = np.zeros((K, robot.N_JOINTS))
+    qd = np.zeros((K, robot.N_JOINTS))
     for i, w in enumerate(worlds):
         q[i], qd[i] = w.joint_state()
     applied: torch.Tensor | None = None

@@ -11,7 +11,8 @@ A mechanism is a fixed frame plus two joints in series, each moving one box-shap
 ``order`` says which joint is proximal: ``opening_first`` (a handle mounted on the door leaf) or
 ``handle_first`` (a drawer that lifts on its runners before it slides). The robot grasps the
 distal body at ``grasp.grip``. All positions are metres, angles radians unless a key says ``_deg``;
-the mechanism frame sits at ``position`` in the robot's base frame, turned by ``yaw_deg`` about z.
+the mechanism frame sits at ``position`` in the robot's base frame, turned by ``yaw_deg`` about z
+(any arm: a task file names no arm configuration).
 See ``docs/task_schema.md`` for every key.
 """
 
@@ -118,16 +119,16 @@ class GraspSpec:
         grip: grasp point in the distal body's joint frame (m).
         approach: tool z axis in the mechanism frame (the direction the flange points).
         tool_x: tool x axis hint in the mechanism frame (made orthogonal to ``approach``).
-        rest_pose: preferred arm configuration (rad, 7 values): IK seed and null-space target.
+
+    Which arm configuration reaches the grip is the robot's business (its robot file's
+    ``rest_pose`` seeds the grasp search), so a task file fits every arm.
     """
 
     grip: Vec3
     approach: Vec3 = (1.0, 0.0, 0.0)
     tool_x: Vec3 = (0.0, 0.0, -1.0)
-    rest_pose: tuple[float, ...] = (0.0, -0.5, 0.0, 1.6, 0.0, 0.53, 0.0)
 
     def __post_init__(self) -> None:
-        require(len(self.rest_pose) == 7, "rest_pose", "needs 7 joint angles (rad)")
         require(_norm(self.approach) > 1e-9, "approach", "must be a non-zero vector")
         cross = (
             self.approach[1] * self.tool_x[2] - self.approach[2] * self.tool_x[1],
@@ -206,6 +207,14 @@ def load_task(name_or_path: str | Path) -> TaskSpec:
     path = task_path(name_or_path)
     data = load_yaml(path)
     data.setdefault("name", path.stem)
+    grasp = data.get("grasp")
+    if isinstance(grasp, dict) and "rest_pose" in grasp:
+        raise ConfigError(
+            "a task no longer names an arm configuration: the rest pose is the robot's "
+            "(configs/robots/*.yaml: rest_pose), so that one task file fits every arm",
+            source=path,
+            key="grasp.rest_pose",
+        )
     return from_mapping(TaskSpec, data, source=path)
 
 

@@ -1,4 +1,4 @@
-"""One simulated world: a PyBullet client with the LWR4, a mechanism and the grasp between them.
+"""One simulated world: a PyBullet client with an arm, a mechanism and the grasp between them.
 
 :class:`World` owns its own ``DIRECT`` (or ``GUI``) client. :meth:`World.inner_step` is the
 paper's inner loop (1)-(2) at ``dt`` = 2 ms: with ``q_d = q`` the stiffness term vanishes and the
@@ -16,13 +16,15 @@ import numpy as np
 import pybullet as pb
 
 from torchdoor.interface import PhysicsSettings, RolloutConfig  # PhysicsSettings re-exported
+from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.sim import grasp
 from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
 from torchdoor.sim.robot import Robot
 from torchdoor.sim.task import TaskSpec
 
 _SEARCHED: dict[tuple, tuple[np.ndarray, grasp.GraspMargin]] = {}
-"""Grasps found by the seed search of :meth:`World.find_grasp`, per (task, margin, tolerance):
+"""Grasps found by the seed search of :meth:`World.find_grasp`, per (task, robot, margin,
+tolerance):
 the K worlds of a process share it (the search takes ~1-3 s, the rest-pose solution ~0.1 s)."""
 
 
@@ -74,7 +76,7 @@ def _tool_orientation(task: TaskSpec) -> list[float]:
 
 
 class World:
-    """LWR4 + mechanism + grasp in one PyBullet client.
+    """Arm + mechanism + grasp in one PyBullet client.
 
     Args:
         task: the mechanism.
@@ -82,9 +84,10 @@ class World:
         gui: open the PyBullet GUI instead of ``DIRECT``.
         grasp_margin: when the rest-pose grasp is good enough (see :meth:`find_grasp`).
         dt: simulation step (s): the inner loop's ``RolloutConfig.dt``.
+        robot: the arm's robot file (default: the LWR4).
 
     Attributes:
-        q_grasp: the grasp configuration (7,) rad, also the null-space posture target.
+        q_grasp: the grasp configuration (n,) rad, also the null-space posture target.
         grasp_quality: its :class:`grasp.GraspMargin` over the mechanism's motion.
     """
 
@@ -95,8 +98,10 @@ class World:
         gui: bool = False,
         grasp_margin: grasp.GraspMarginSpec | None = None,
         dt: float = RolloutConfig.dt,
+        robot: RobotSpec | None = None,
     ) -> None:
         self.task = task
+        self.robot_spec = robot or load_robot()
         self.grasp_margin = grasp_margin or grasp.GraspMarginSpec()
         self.grasp_quality: grasp.GraspMargin | None = None
         self.physics = physics or PhysicsSettings()
@@ -118,11 +123,11 @@ class World:
             deterministicOverlappingPairs=1,
             physicsClientId=self.client,
         )
-        self.robot = Robot(self.client)
-        armed = self.task.learn_torques or self.physics.wrist_armature_everywhere
-        if armed and self.physics.wrist_armature > 0:
-            self.robot.add_armature(self.robot.joints[-1], self.physics.wrist_armature)
-        self.mechanism = Mechanism(self.client, self.task, self._urdf_path)
+        self.robot = Robot(self.client, self.robot_spec)
+        self.robot_spec.check_timing(self.dt, self.robot.wrist_inertia)
+        self.mechanism = Mechanism(
+            self.client, self.task, self._urdf_path, self.robot_spec.base_position
+        )
         self.constraint = None
         # what every physics step needs, bound once (the step runs ~10^5 times per roll-out)
         self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
@@ -142,19 +147,21 @@ class World:
 
     # ------------------------------------------------------------------ grasp
     def find_grasp(self, tolerance: float = 1e-3) -> np.ndarray:
-        """Arm configuration (7,) rad with the tool at the grip point and margin to move.
+        """Arm configuration (n,) rad with the tool at the grip point and margin to move.
 
-        Null-space IK seeded with the task's ``rest_pose`` (:func:`grasp.solve_ik`). That
+        Null-space IK seeded with the robot's ``rest_pose`` (:func:`grasp.solve_ik`). That
         solution is kept when its :func:`grasp.motion_margin` over the mechanism's motion meets
         ``self.grasp_margin``; otherwise (or when it does not reach the pose) the seeds of
         :func:`grasp.ik_seeds` are tried and the reaching solution with the largest margin is
-        taken (a tie, within 1 %, keeps the earlier seed). Raises :class:`GraspError` when no
-        seed reaches the pose to ``tolerance`` (m, and 0.01 rad) inside the joint limits.
+        taken (a tie, within 1 %, keeps the earlier seed); where none of them reaches the
+        pose, :func:`grasp.random_seeds` follow (the robot file's ``ik_seeds.random``).
+        Raises :class:`GraspError` when no seed reaches the pose to ``tolerance`` (m, and
+        0.01 rad) inside the joint limits.
         """
         self.mechanism.reset()
         target_pos, _ = self.mechanism.grip_pose()
         target_orn = _tool_orientation(self.task)
-        rest = np.asarray(self.task.grasp.rest_pose, dtype=float)
+        rest = np.asarray(self.robot_spec.rest_pose, dtype=float)
         r, spec = self.robot, self.grasp_margin
 
         def reached() -> tuple[bool, float, float]:  # the arm where solve_ik left it
@@ -169,14 +176,20 @@ class World:
             if self.grasp_quality.score(spec) >= 1.0:
                 r.reset(q)
                 return q
-        key = (self.task, spec, tolerance)
+        key = (self.task, self.robot_spec, spec, tolerance)
         if key in _SEARCHED:  # the seeds were tried for this task in this process already
             q, self.grasp_quality = _SEARCHED[key]
             r.reset(q)
             return q.copy()
         # (score, configuration, margin) of the best reaching solution so far
         best = (self.grasp_quality.score(spec), q, self.grasp_quality) if ok else None
-        for seed in grasp.ik_seeds(rest, r.lower, r.upper)[1:]:
+        roles = self.robot_spec.ik_seeds
+        seeds = iter(grasp.ik_seeds(rest, r.lower, r.upper, roles)[1:])
+        spread = grasp.random_seeds(r.lower, r.upper, roles.random)
+        while (seed := next(seeds, None)) is not None or (
+            # where no spread seed reached the pose, seeds drawn over the joint ranges
+            best is None and (seed := next(spread, None)) is not None
+        ):
             cand = grasp.solve_ik(r, target_pos, target_orn, seed, tolerance=tolerance)
             ok, err, ang = reached()
             if not ok:
@@ -190,11 +203,11 @@ class World:
                 best = (score, cand, quality)
         if best is None:
             raise GraspError(
-                f"task '{self.task.name}': the arm cannot reach the grip point "
+                f"task '{self.task.name}': the {self.robot_spec.name} cannot reach the grip point "
                 f"{np.round(target_pos, 3).tolist()} (base frame) with the requested tool "
                 f"orientation: best position error {best_err * 1000:.1f} mm, orientation error "
-                f"{math.degrees(best_ang):.1f} deg. Move the mechanism ('position', 'yaw_deg') or "
-                "change 'grasp.approach' / 'grasp.rest_pose'."
+                f"{math.degrees(best_ang):.1f} deg. Move the mechanism ('position', 'yaw_deg'), "
+                "change 'grasp.approach', or the robot file's 'rest_pose'."
             )
         _, q, self.grasp_quality = best
         _SEARCHED[key] = (q.copy(), self.grasp_quality)
@@ -247,12 +260,12 @@ class World:
 
     # ------------------------------------------------------------------ stepping
     def joint_state(self) -> tuple[list[float], list[float]]:
-        """Arm joint positions (7,) rad and velocities (7,) rad/s as lists (one PyBullet call)."""
+        """Arm joint positions (n,) rad and velocities (n,) rad/s as lists (one PyBullet call)."""
         states = pb.getJointStates(self.robot.body, self.robot.joints, physicsClientId=self.client)
         return [s[0] for s in states], [s[1] for s in states]
 
     def step_torque(self, tau: list[float]) -> None:
-        """Command arm torques (7,) N m for one step, update latch and springs, step once."""
+        """Command arm torques (n,) N m for one step, update latch and springs, step once."""
         body, joints, z, c = self._arm
         # positional arguments: PyBullet's keyword parsing costs as much as the call
         pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, z, z, tau, z, z, c)
@@ -270,18 +283,18 @@ class World:
         """One inner-loop step (1)-(2) of this world alone (see :func:`step_worlds`).
 
         Args:
-            tau_c: superposed joint torque (7,) N m from the outer loop.
-            damping: joint damping D (7,) N m s/rad.
+            tau_c: superposed joint torque (n,) N m from the outer loop.
+            damping: joint damping D (n,) N m s/rad.
             posture: optional null-space pose keeping of (12) evaluated at this inner step,
-                ``(N^T (7, 7), q_pref (7,), stiffness, damping)``: adds
+                ``(N^T (n, n), q_pref (n,), stiffness, damping)``: adds
                 ``N^T (stiffness (q_pref - q) - damping qdot)`` (the numpy form of
                 :func:`torchdoor.controller.posture_torque`) with the projector held from
                 the outer loop.
-            guard: optional speed guard ``(onset (7,) rad/s, damping (7,) N m s/rad)``, as
+            guard: optional speed guard ``(onset (n,) rad/s, damping (n,) N m s/rad)``, as
                 :func:`step_worlds` takes it.
 
         Returns:
-            ``(q, qdot)`` read at the start of the step (7,), (7,).
+            ``(q, qdot)`` read at the start of the step (n,), (n,).
         """
         bias, gain = inner_loop_law(
             np.asarray(tau_c, dtype=float)[None],
@@ -326,23 +339,23 @@ def inner_loop_law(
     over an outer period is folded once, so each inner step is one batched product.
 
     Args:
-        tau_c: outer-loop joint torques (K, 7) N m, held for the outer period.
-        damping: joint damping D (7,) N m s/rad.
-        posture: ``(N^T (K, 7, 7), q_pref (K, 7) rad, stiffness N m/rad, damping N m s/rad)``
+        tau_c: outer-loop joint torques (K, n) N m, held for the outer period.
+        damping: joint damping D (n,) N m s/rad.
+        posture: ``(N^T (K, n, n), q_pref (K, n) rad, stiffness N m/rad, damping N m s/rad)``
             with the projectors held from the outer loop, or ``None``.
 
     Returns:
-        ``bias`` (K, 7) N m and ``gain`` (K, 7, 14) (N m/rad | N m s/rad).
+        ``bias`` (K, n) N m and ``gain`` (K, n, 2n) (N m/rad | N m s/rad).
     """
-    K = tau_c.shape[0]
-    gain = np.zeros((K, 7, 14))
-    gain[:, np.arange(7), 7 + np.arange(7)] = -np.asarray(damping, dtype=float)
+    K, n = tau_c.shape
+    gain = np.zeros((K, n, 2 * n))
+    gain[:, np.arange(n), n + np.arange(n)] = -np.asarray(damping, dtype=float)
     bias = np.array(tau_c, dtype=float)
     if posture is not None:
         nt, q_pref, k, d = posture
         bias += k * np.einsum("kij,kj->ki", nt, q_pref)
-        gain[:, :, :7] -= k * nt
-        gain[:, :, 7:] -= d * nt
+        gain[:, :, :n] -= k * nt
+        gain[:, :, n:] -= d * nt
     return bias, gain
 
 
@@ -363,18 +376,18 @@ def step_worlds(
     on K, so results do not depend on how worlds are grouped (the guard skipped below onset can
     leave an exactly zero torque at -0.0 instead of +0.0, which the physics does not tell apart).
 
-    With ``guard = (onset, damping)`` (each (7,)), a joint turning faster than ``onset`` rad/s
+    With ``guard = (onset, damping)`` (each (n,)), a joint turning faster than ``onset`` rad/s
     is damped by ``damping`` N m s/rad on the excess, every inner step: the speed guard of
     :class:`torchdoor.interface.RolloutConfig` (``speed_guard``).
 
     Args:
         worlds: K worlds.
         n_steps: inner steps to run.
-        bias: (K, 7) N m; gain: (K, 7, 14).
-        guard: optional ``(onset (7,) rad/s, damping (7,) N m s/rad)``.
+        bias: (K, n) N m; gain: (K, n, 2n).
+        guard: optional ``(onset (n,) rad/s, damping (n,) N m s/rad)``.
 
     Returns:
-        ``(q, qdot)`` (K, 7) read at the start of the last step.
+        ``(q, qdot)`` (K, n) read at the start of the last step.
     """
     limit = worlds[0].robot.torque_limits
     lo = -limit
@@ -383,18 +396,19 @@ def step_worlds(
     arms = [(w.robot.body, w.robot.joints, w.client) for w in worlds]
     steps = [w.step_torque for w in worlds]  # bound once: one attribute lookup per world per call
     get_states, inverse_dynamics = pb.getJointStates, pb.calculateInverseDynamics
-    x = np.empty((len(worlds), 21))
+    n = len(zeros)
+    x = np.empty((len(worlds), 3 * n))
     for _ in range(n_steps):
         rows = []
         for body, joints, client in arms:
-            # one C-level transpose of the 7 joint-state tuples: positions, velocities, ...
+            # one C-level transpose of the n joint-state tuples: positions, velocities, ...
             q, qd, _, _ = zip(*get_states(body, joints, client), strict=True)
             # [q; qdot; g(q)] in one row: one array conversion per step for all three
             rows.append(q + qd + inverse_dynamics(body, q, zeros, zeros, 0, client))  # 0: flags
         x = np.array(rows)
-        tau = bias + (gain * x[:, None, :14]).sum(-1) + x[:, 14:]
+        tau = bias + (gain * x[:, None, : 2 * n]).sum(-1) + x[:, 2 * n :]
         if guard is not None:
-            qd = x[:, 7:14]
+            qd = x[:, n : 2 * n]
             excess = np.abs(qd) - guard[0]
             # mostly no joint is past its onset: skip four array ops (fmax: a NaN row of a
             # failed world does not hide a healthy world's excess)
@@ -404,7 +418,7 @@ def step_worlds(
         tau = minimum(maximum(tau, lo), limit)
         for step, t in zip(steps, tau.tolist(), strict=True):
             step(t)
-    return x[:, :7], x[:, 7:14]
+    return x[:, :n], x[:, n : 2 * n]
 
 
 __all__ = [
