@@ -42,8 +42,6 @@ controller:
   power_gate: true      # only motions along the applied force count as moving
   ki: 150.0             # N/m: integral term of (6) while moving: the arm's damping cannot hold a motion far below v_d (0 = the paper)
   force_on_translation: true  # with torques: (6) pushes only while the tool translates (a knob turned in place is no translation)
-  reversal_stops: false  # candidate: a motion turning back against its filtered direction ends the moving test
-  reversal_angle_deg: 90.0  # ...turning back = a displacement more than this many degrees from that direction
   null_stiffness: 5.0   # posture keeping (12), N m/rad
   null_damping: 0.5
   torques: false        # the paper's tasks needed forces only

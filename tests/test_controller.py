@@ -542,29 +542,6 @@ def test_force_law_follows_translation_where_torques_act(force_on_translation: b
         torch.testing.assert_close(out["wrench"][:, :3], 50.0 * 0.1 * u)
 
 
-@pytest.mark.parametrize("reversal_stops", [False, True])
-def test_a_reversed_motion_ends_the_moving_test(reversal_stops: bool) -> None:
-    """A lever lifted at 0.1 m/s along u springs back at 0.1 m/s along -u, the loop applying
-    what it commands. Without ``reversal_stops`` the hold of n_off = 2 keeps the reversed
-    motion "moving" for one more step (the power gate's undriven samples end it after two);
-    with it the first step against the filtered direction ends it, and the test needs n_on
-    driven steps to switch on again."""
-    cfg = _cfg(power_gate=True, ki=0.0, reversal_stops=reversal_stops)
-    u = _unit(torch.tensor([[0.0, 0.2, 1.0]], dtype=F64))
-    q0 = quat.identity(1, dtype=F64)
-    loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
-    applied = torch.cat([3.0 * u, torch.zeros(1, 3, dtype=F64)], dim=-1)  # the policy's lift
-    pos = torch.zeros(1, 3, dtype=F64)
-    moving = []
-    for k in range(8):
-        pos = pos + (0.1 * DT_OUTER if k < 5 else -0.1 * DT_OUTER) * u
-        out = loop.observe(pos, q0, applied)
-        moving.append(bool(out["moving"]))
-        applied = out["wrench"] if out["moving"] else applied
-    assert moving[:5] == [False, False, True, True, True]
-    assert moving[5:] == ([False] * 3 if reversal_stops else [True, False, False])
-
-
 def test_outer_loop_power_gate() -> None:
     """Motion along the applied force counts as moving; motion against it (spring-back) not."""
     cfg = _cfg(power_gate=True)
@@ -698,24 +675,3 @@ def test_gradcheck_joint_torque(kin64: ArmKinematics) -> None:
     assert torch.autograd.gradcheck(lambda a, b, c: joint_torque(a, b, c, 1e-2), (J, w, tau_n))
 
 
-@pytest.mark.parametrize(("angle", "ends"), [(90.0, True), (135.0, False), (180.0, False)])
-def test_a_sharp_turn_ends_the_motion_only_past_the_reversal_angle(
-    angle: float, ends: bool
-) -> None:
-    """A motion along u turns by 113 degrees (a lever at its stop, then the released door's
-    swing): with ``reversal_angle_deg`` 90 that is a reversal and ends the moving test; with
-    135 the motion goes on (the hold keeps it), and a return straight back still ends it."""
-    cfg = _cfg(power_gate=False, ki=0.0, reversal_stops=True, reversal_angle_deg=angle)
-    u = torch.tensor([[0.0, 0.0, 1.0]], dtype=F64)
-    a = math.radians(113.0)
-    turned = torch.tensor([[math.sin(a), 0.0, math.cos(a)]], dtype=F64)
-    q0 = quat.identity(1, dtype=F64)
-    for direction, expect_end in ((turned, ends), (-u, angle < 180.0)):
-        loop = OuterLoop(1, cfg, DT_OUTER, dtype=F64)
-        pos = torch.zeros(1, 3, dtype=F64)
-        moving = []
-        for k in range(6):
-            pos = pos + 0.1 * DT_OUTER * (u if k < 5 else direction)
-            moving.append(bool(loop.observe(pos, q0)["moving"]))
-        assert moving[:5] == [False, False, True, True, True]
-        assert moving[5] is (not expect_end)

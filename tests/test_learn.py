@@ -130,7 +130,18 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
 
     pattern = charts["terminal_cost"].multiline.tag[0]
     assert sum(bool(re.search(pattern, t)) for t in tags) == 2  # e00 and e01
-    assert "figures/terminal_cost" in acc.Tags()["images"]
+    images = acc.Tags()["images"]
+    assert {"Fig. 2 terminal cost", "Fig. 4 learned force profiles"} <= set(images)
+    (fig2,) = acc.Images("Fig. 2 terminal cost")
+    assert fig2.width >= 800
+    # HParams: the headline settings and those that differ from learn.yaml, each its own type
+    from tensorboard.plugins.hparams import plugin_data_pb2
+
+    start = acc.PluginTagToContent("hparams")["_hparams_/session_start_info"]
+    info = plugin_data_pb2.HParamsPluginData.FromString(start).session_start_info
+    assert info.hparams["robot"].string_value == "lwr4"
+    assert info.hparams["learner.sigma2"].number_value == 50.0
+    assert len(info.hparams) <= 12
     assert (out / "fig2_terminal_cost.png").stat().st_size > 0
     assert (out / "fig4_force_profiles.png").stat().st_size > 0
     # replay without a display writes a GIF of the greedy roll-out
@@ -311,3 +322,31 @@ def test_print_config_shows_every_setting_with_its_meaning(
             assert note.removesuffix(default).strip(), line  # and its meaning
     assert "sigma2: 30.0" in out
     assert main(["--print-config", "--set", "learner.sigmaa=1"]) == 2
+
+
+def test_hparams_keep_their_types(tmp_path: Path) -> None:
+    """A bool is shown as true/false (torch's add_hparams files it as 1.0000), a list as its
+    text, numbers and strings as themselves; a setting that differs from learn.yaml is listed,
+    one that does not is left out unless it is a headline setting."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+    from tensorboard.plugins.hparams import plugin_data_pb2
+    from torch.utils.tensorboard import SummaryWriter
+
+    from torchdoor import monitor
+    from torchdoor.learn import hparams_of
+
+    config = load_config(overrides=["learner.elitist=false", "policy.n_kernels=12"])
+    chosen = hparams_of(config)
+    assert chosen["learner.elitist"] is False and chosen["policy.n_kernels"] == 12
+    assert "learner.sigma2" in chosen and "learner.h" not in chosen
+    writer = SummaryWriter(str(tmp_path))
+    monitor.log_hparams(writer, {**chosen, "damping": (2.0, 1.0)}, {"hparam/x": 1.0}, 1)
+    writer.close()
+    acc = EventAccumulator(str(tmp_path))
+    acc.Reload()
+    start = acc.PluginTagToContent("hparams")["_hparams_/session_start_info"]
+    values = plugin_data_pb2.HParamsPluginData.FromString(start).session_start_info.hparams
+    assert values["learner.elitist"].WhichOneof("kind") == "bool_value"
+    assert values["learner.elitist"].bool_value is False
+    assert values["policy.n_kernels"].number_value == 12
+    assert values["damping"].string_value == "[2.0, 1.0]"

@@ -202,3 +202,71 @@ def test_a_robot_file_of_ones_own(tmp_path: Path) -> None:
     spec = load_robot(path)
     assert spec.name == "my_lwr" and Path(spec.urdf) == (tmp_path / "my_arm.urdf").resolve()
     assert spec.joint_names == load_robot().joint_names
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["iiwa", "panda"])
+def test_another_arm_learns_the_door(tmp_path: Path, robot: str) -> None:
+    """End to end on the new arms: the shipped learn.yaml learns the latched door (4 x 8)."""
+    from torchdoor.learn import load_config, run
+
+    cfg = load_config(overrides=["learner.rollouts=8"])
+    res = run(load_task("door"), cfg, 4, 2, 0, tmp_path, progress=False, tensorboard=False,
+              robot=load_robot(robot))  # fmt: skip
+    s = res.summary
+    print(robot, "door, 4 x 8:", s["rollouts_to_learn"])
+    assert s["robot"] == robot and s["success_rate"] >= 0.75
+    assert sum(s["final_greedy_success"]) >= 3
+
+
+def test_a_run_folder_keeps_its_robot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--robot`` is recorded in the run folder (robot.yaml, config.yaml, summary.json,
+    policy.pt); ``--resume`` continues on it, ``replay`` plays it there or, with ``--robot``, on
+    another arm; ``--config RUN/config.yaml`` repeats it."""
+    import json
+
+    import yaml
+
+    from torchdoor.learn import main
+    from torchdoor.replay import load_policy
+    from torchdoor.replay import main as replay_main
+    from torchdoor.storage import load_tensors
+
+    run_dir = tmp_path / "run"
+    argv = ["--robot", "iiwa", "--task", "door", "--experiments", "2", "--workers", "0",
+            "--no-progress", "--logdir", str(run_dir)]  # fmt: skip
+    assert main([*argv, "--rollouts", "1"]) == 0
+    assert yaml.safe_load((run_dir / "config.yaml").read_text())["robot"] == "iiwa"
+    assert load_robot(run_dir / "robot.yaml") == load_robot("iiwa")
+    assert json.loads((run_dir / "summary.json").read_text())["robot"] == "iiwa"
+    assert load_tensors(run_dir / "policy.pt")["robot"]["name"] == "iiwa"
+    assert load_policy(run_dir)[3] == load_robot("iiwa")
+    # resume for one more roll-out: on the iiwa; a --robot with --resume is refused
+    assert main(["--resume", str(run_dir), "--rollouts", "2", "--no-progress"]) == 0
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["robot"] == "iiwa" and summary["rollouts"] == 2
+    assert main(["--resume", str(run_dir), "--robot", "panda", "--no-progress"]) == 2
+    # replay on the arm it was learned on, and on the Panda
+    for extra in ([], ["--robot", "panda"]):
+        capsys.readouterr()
+        code = replay_main([str(run_dir), "--gif", str(tmp_path / "r.gif"), *extra])
+        assert code == 0, capsys.readouterr().err
+    # a run's config.yaml repeats it, robot included
+    again = tmp_path / "again"
+    assert main(["--config", str(run_dir / "config.yaml"), "--rollouts", "1", "--workers", "0",
+                 "--no-progress", "--logdir", str(again)]) == 0  # fmt: skip
+    assert json.loads((again / "summary.json").read_text())["robot"] == "iiwa"
+
+
+def test_the_gymnasium_env_takes_a_robot() -> None:
+    pytest.importorskip("gymnasium")
+    import gymnasium
+
+    env = gymnasium.make("torchdoor.envs:torchdoor/Door-v0", robot="panda")
+    try:
+        obs, _ = env.reset(seed=0)
+        assert env.unwrapped.robot.name == "panda" and obs.shape == (27,)
+        obs, *_ = env.step(env.action_space.sample())
+        assert np.isfinite(obs).all()
+    finally:
+        env.close()

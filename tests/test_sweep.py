@@ -118,3 +118,100 @@ def test_search_on_local_ray_tune_writes_one_row_per_setting(tmp_path: Path) -> 
     # every evaluated (setting, task, seed) is a normal sweep trial folder
     assert len(list((out / "trials").glob("*/summary.json"))) >= 3
     assert "worst-task success" in (out / "search.md").read_text()
+
+
+def _scalar_steps(folder: Path) -> dict[str, list[int]]:
+    """Every scalar tag's steps as TensorBoard shows them (purged events hidden)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(folder), size_guidance={"scalars": 0})
+    acc.Reload()
+    return {tag: [e.step for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+
+
+def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curve(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A trial killed after its second roll-out (its folder holds a checkpoint and a partial
+    events file), run again: it continues from the checkpoint, ends with the summary of an
+    uninterrupted trial, and TensorBoard shows each step once. A folder an attempt left
+    before its first checkpoint is cleared."""
+    from interrupting import interrupt_simulator_at
+
+    from torchdoor.sweep import execute, run_trial
+
+    (trial,) = plan_trials(["door"], [0], [], [], experiments=2, rollouts=3)
+    straight = tmp_path / "straight"
+    run_trial(trial, 0, str(straight))
+    out = tmp_path / "sweep"
+    interrupt_simulator_at(monkeypatch, 5)  # the third roll-out's exploration
+    with pytest.raises(KeyboardInterrupt):
+        run_trial(trial, 0, str(out))
+    monkeypatch.undo()
+    folder = out / "trials" / trial.trial_id
+    assert (folder / "checkpoint.pt").is_file() and not (folder / "summary.json").exists()
+    (result,) = execute([trial], out, 0, progress=False, use_ray=False)
+    assert result.status == "done"
+    expect = (straight / "trials" / trial.trial_id / "summary.json").read_text()
+    import json
+
+    got, want = json.loads((folder / "summary.json").read_text()), json.loads(expect)
+    for key in ("rollouts_to_learn", "terminal_cost", "greedy_terminal_cost", "outcomes"):
+        assert got[key] == want[key]
+    steps = _scalar_steps(folder)
+    assert steps and all(len(v) == len(set(v)) for v in steps.values()), steps
+    # an attempt killed before its first checkpoint: its files go, the trial starts afresh
+    stale = out / "trials" / "stale"
+    stale.mkdir()
+    (stale / "events.out.tfevents.0.stale").write_bytes(b"partial")
+    from torchdoor.sweep import _clear_attempt
+
+    _clear_attempt(stale)
+    assert list(stale.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_sweep_without_address_leaves_a_running_cluster_alone(tmp_path: Path) -> None:
+    """With a cluster up on this machine (``ray start --head --block``, its own RAY_TMPDIR),
+    ``torchdoor.sweep`` without ``--address`` starts a local Ray of its own (it used to join
+    that cluster and fail: 'num_cpus and num_gpus must not be provided'), and the sweep's
+    results record Ray's node id beside the host."""
+    import os
+    import shutil
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pytest.importorskip("ray")
+    ray_bin = shutil.which("ray") or str(Path(sys.executable).parent / "ray")
+    import tempfile
+
+    ray_tmp = Path(tempfile.mkdtemp(prefix="rt", dir="/tmp"))  # Ray's sockets need a short path
+    env = {**os.environ, "RAY_TMPDIR": str(ray_tmp)}
+    cluster = subprocess.Popen(
+        [ray_bin, "start", "--head", "--block", "--num-cpus", "1", "--include-dashboard=false"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while not (ray_tmp / "ray" / "ray_current_cluster").is_file():
+            assert cluster.poll() is None and time.monotonic() < deadline, "no cluster started"
+            time.sleep(0.5)
+        out = tmp_path / "sweep"
+        args = ["--tasks", "door", "--seeds", "0", "-e", "1", "-r", "1", "--workers", "0",
+                "--out", str(out), "--no-progress"]  # fmt: skip
+        code = subprocess.run(
+            [sys.executable, "-m", "torchdoor.sweep", *args], env=env, capture_output=True,
+            text=True, timeout=300,
+        )  # fmt: skip
+        assert code.returncode == 0, code.stderr[-2000:]
+        (row,) = list(csv.DictReader((out / "results.csv").open()))
+        assert row["status"] == "done" and row["node"] and len(row["node_id"]) > 20
+    finally:
+        os.killpg(cluster.pid, signal.SIGTERM)
+        try:
+            cluster.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(cluster.pid, signal.SIGKILL)
+        shutil.rmtree(ray_tmp, ignore_errors=True)

@@ -14,7 +14,6 @@ Frames: every vector is in the robot's base frame. Units: m, m/s, rad, rad/s, N,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch
@@ -79,24 +78,6 @@ class ControllerConfig:
             (6) acts whenever the combined test says "moving". The policy's force yields to
             the motion (``PolicyConfig.yield_to_motion``) under the same test. Force-only
             controllers are unaffected.
-        reversal_stops: a motion that turns back against its own filtered direction (a
-            displacement with a negative component along ``d`` of (5)) ends the moving test at
-            once, which then starts over (``n_on`` driven steps), instead of staying "moving"
-            for the ``n_off`` hold while (5) turns ``d`` toward the new motion and (6) pushes
-            along it. Traced on the cabinet door (seed 10, experiment 3, the one miss of seeds
-            10-11): in exploring roll-outs whose lift of the lever sprang back, the controller
-            was on and pushed down along the lever's return by 12-20 N (the policy's share
-            -1.4 to +0.6 N), and in none of its 20 exploring roll-outs did the door open. A
-            candidate, off by default: measured on the five tasks at seeds 0-9 and the cabinet
-            door at seed 10, mixed on seeds 5-9 (README, *departures*).
-        reversal_angle_deg: with ``reversal_stops``, the angle (degrees, 90 to 180) between a
-            displacement and the filtered direction ``d`` beyond which the motion counts as
-            turning back. 90 (any component against ``d``) also ends a motion that only turns
-            sharply: a lever lifted to its stop moves partly into the door face, and the swing
-            of the released door points out of it (on the cabinet door's geometry, a grip
-            lifted 0.4 rad moves at 23 degrees into the face, the door's first swing straight
-            out of it: 113 degrees apart). A spring's return points back along the motion
-            (~180 degrees).
     """
 
     kp: float = 50.0
@@ -119,8 +100,6 @@ class ControllerConfig:
     power_gate: bool = True
     ki: float = 150.0
     force_on_translation: bool = True
-    reversal_stops: bool = False
-    reversal_angle_deg: float = 90.0
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -133,7 +112,6 @@ class ControllerConfig:
         require(self.pinv_damping >= 0, "pinv_damping", "must be >= 0")
         require(self.gamma_on >= 0, "gamma_on", "must be >= 0")
         require(self.ki >= 0, "ki", "must be >= 0")
-        require(90 <= self.reversal_angle_deg <= 180, "reversal_angle_deg", "must be in [90, 180]")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
@@ -221,13 +199,6 @@ class MovingDetector:
         )
         return self.moving
 
-    def stop(self, mask: Tensor) -> Tensor:
-        """End the motion where ``mask`` (B,) bool: not moving, and ``n_on`` fast samples
-        needed again. Returns the moving flags (B,)."""
-        self.moving = self.moving & ~mask
-        self._above = torch.where(mask, torch.zeros_like(self._above), self._above)
-        return self.moving
-
 
 def posture_torque(
     q: Tensor, qd: Tensor, q_pref: Tensor, stiffness: float, damping: float
@@ -305,15 +276,6 @@ class OuterLoop:
         speed = vector_norm(lin_vel, dim=-1)
         ang_speed = vector_norm(ang_vel, dim=-1)
         cfg = self.cfg
-        # a displacement against the direction before this step (only where it is used)
-        reverses = None
-        if cfg.reversal_stops:
-            along = (delta * self.d_p).sum(-1)
-            if cfg.reversal_angle_deg == 90:
-                reverses = along < 0
-            else:  # d_p is a unit vector (or zero before any motion: never a reversal)
-                cos = math.cos(math.radians(cfg.reversal_angle_deg))
-                reverses = along < cos * vector_norm(delta, dim=-1)
         self.d_p = update_direction(self.d_p, delta, cfg.lam)
         self.d_o = update_direction(self.d_o, ang_vel * self.dt, cfg.lam_o)
         driven = None
@@ -322,8 +284,6 @@ class OuterLoop:
             driven = power > 0
         test_speed = speed + cfg.gamma_on * ang_speed if cfg.torques else speed
         moving = self.detector.update(test_speed, driven)
-        if reverses is not None:
-            moving = self.detector.stop(reverses)
         force = niemeyer_slotine(self.d_p, speed, cfg.kp, cfg.v_d, cfg.max_force)
         translating = moving
         if self.translating is not None:

@@ -296,7 +296,7 @@ def _write_results(
             monitor.cost_figure(learner.history, f"{task.name}: terminal cost"),
             logdir / "fig2_terminal_cost.png",
             writer,
-            "figures/terminal_cost",
+            monitor.FIG2_TAG,
             learner.rollout_index,
         )
         monitor.save_figure(
@@ -308,11 +308,11 @@ def _write_results(
             ),
             logdir / "fig4_force_profiles.png",
             writer,
-            "figures/force_profiles",
+            monitor.FIG4_TAG,
             learner.rollout_index,
         )
     if writer is not None:
-        flat = _flatten(to_dict(config))
+        flat = hparams_of(config)
         flat.update(
             {
                 "task": task.name,
@@ -414,17 +414,26 @@ def run(
     return RunResult(summary=summary, learner=learner, logdir=logdir)
 
 
+HEADLINE_SETTINGS = ("learner.rollouts", "learner.sigma2", "controller.kp", "controller.v_d")
+"""Settings the HParams tab shows for every run, whether or not they differ from learn.yaml."""
+
+
 def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
             out.update(_flatten(v, key + "."))
-        elif isinstance(v, list | tuple):
-            out[key] = str(v)
         else:
             out[key] = v
     return out
+
+
+def hparams_of(config: Config) -> dict[str, Any]:
+    """The settings a run's HParams entry shows: those that differ from the shipped learn.yaml,
+    and the headline ones (:data:`HEADLINE_SETTINGS`), with their own types."""
+    ours, shipped = _flatten(to_dict(config)), _flatten(to_dict(load_config(DEFAULT_CONFIG)))
+    return {k: v for k, v in ours.items() if k in HEADLINE_SETTINGS or v != shipped.get(k)}
 
 
 def format_table(summary: dict[str, Any]) -> str:

@@ -1,4 +1,9 @@
-"""TensorBoard logging and the paper's figures (Fig. 2: terminal cost; Fig. 4: force profiles)."""
+"""TensorBoard logging and the paper's figures (Fig. 2: terminal cost; Fig. 4: force profiles).
+
+Scalars are means, percentiles or costs, which TensorBoard's smoothing draws faithfully; the
+0/1 greedy success of each experiment is an image instead (a grid of experiments x roll-outs),
+which no smoothing can turn into a 0.94. Figures are tagged as the paper's (``Fig. 2 …``,
+``Fig. 4 …``) and drawn at 840 x 520 px with integer roll-out ticks."""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import torch
+from matplotlib.ticker import MaxNLocator
 from torch import Tensor
 from torch.utils.tensorboard import SummaryWriter
 
@@ -17,6 +23,10 @@ from torchdoor.interface import FAULT_NAMES
 from torchdoor.learner import CycleRecord
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
+FIGURE_SIZE = (8.4, 5.2)  # inches at TensorBoard's 100 dpi: 840 x 520 px
+FIG2_TAG = "Fig. 2 terminal cost"
+FIG4_TAG = "Fig. 4 learned force profiles"
+SUCCESS_TAG = "greedy success per experiment"
 
 
 def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
@@ -24,7 +34,8 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
 
     Groups, in TensorBoard's (alphabetical) order: ``explore/*`` and ``greedy/*`` (means over
     experiments; the terminal cost also as 10th/50th/90th percentiles and as a histogram over
-    experiments), then ``per_experiment/*`` (``eNN_<signal>``, one card per experiment).
+    experiments), then ``per_experiment/*`` (``eNN_<signal>``, one card per experiment; each
+    experiment's 0/1 greedy success is the image :func:`success_figure`, not a scalar).
     """
     step = rec.index + 1
     E = rec.terminal_cost.shape[0]
@@ -54,12 +65,10 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
         writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
         for e in range(E):
             tag = f"per_experiment/e{e:02d}"
-            writer.add_scalar(f"{tag}_greedy_success", float(g["success"][e]), step)
             writer.add_scalar(f"{tag}_greedy_terminal_cost", g["terminal_cost"][e].item(), step)
 
 
-PER_EXPERIMENT = ("terminal_cost", "opening", "time_to_open", "greedy_success",
-                  "greedy_terminal_cost")  # fmt: skip
+PER_EXPERIMENT = ("terminal_cost", "opening", "time_to_open", "greedy_terminal_cost")
 
 
 def log_layout(writer: SummaryWriter) -> None:
@@ -82,15 +91,24 @@ def log_hparams(
 ) -> None:
     """The run's settings and results in TensorBoard's HParams tab, in this run itself.
 
-    ``SummaryWriter.add_hparams`` writes them into a nested run (a second entry per run in the
-    run list); writing its three summaries to this writer's own file keeps one entry.
+    ``hparams``: name -> bool, int, float or str, each shown as its own type (a bool as
+    true/false, not 1.0000: ``torch``'s ``add_hparams`` files a bool as a number); a list or
+    tuple is shown as its text. TensorBoard's own summaries (``hparams_config_pb``,
+    ``hparams_pb``) are written to this writer's file, so the run keeps one entry in the run
+    list (``SummaryWriter.add_hparams`` writes a nested run).
     """
-    from torch.utils.tensorboard.summary import hparams as hparams_summaries
+    from tensorboard.plugins.hparams import summary_v2 as hp
 
-    experiment, start, end = hparams_summaries(hparams, metrics)
+    values = {k: (str(list(v)) if isinstance(v, list | tuple) else v) for k, v in hparams.items()}
+    values = {k: v for k, v in values.items() if v is not None}
+    domains = {k: hp.Discrete([False, True]) for k, v in values.items() if isinstance(v, bool)}
+    config = hp.hparams_config_pb(
+        hparams=[hp.HParam(k, domains.get(k)) for k in values],
+        metrics=[hp.Metric(k) for k in metrics],
+    )
     file_writer = writer._get_file_writer()
-    for summary in (experiment, start, end):
-        file_writer.add_summary(summary)
+    file_writer.add_summary(config)
+    file_writer.add_summary(hp.hparams_pb(values))
     for key, value in metrics.items():
         writer.add_scalar(key, value, step)
 
@@ -127,6 +145,7 @@ def draw_costs(
     if greedy is not None and greedy_x is not None and len(greedy_x):
         ax.plot(greedy_x, greedy.mean(1), color="tab:blue", ls="--", label="greedy (mean)")
     ax.set_xlabel("roll-out")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_title(title)
 
 
@@ -135,7 +154,7 @@ def cost_figure(history: list[CycleRecord], title: str) -> plt.Figure:
     costs = torch.stack([h.terminal_cost for h in history])  # (R, E)
     greedy = [h.greedy["terminal_cost"] for h in history if h.greedy is not None]
     gx = torch.tensor([h.index + 1 for h in history if h.greedy is not None])
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     draw_costs(ax, costs, gx, torch.stack(greedy) if greedy else None, title)
     ax.set_ylabel("terminal cost")
     ax.legend(fontsize=7)
@@ -165,7 +184,8 @@ def draw_forces(
 def force_figure(weights: Tensor, basis: Any, episode_length: float, title: str) -> plt.Figure:
     """Fig. 4 of the paper: learned force profiles over the phase's time, mean and std (E)."""
     D = weights.shape[1]
-    fig, axes = plt.subplots(D, 1, figsize=(5, 1.4 * D + 0.6), sharex=True)
+    fig, axes = plt.subplots(D, 1, figsize=(FIGURE_SIZE[0], max(FIGURE_SIZE[1], 1.4 * D + 0.6)),
+                             sharex=True)  # fmt: skip
     axes = [axes] if D == 1 else list(axes)
     draw_forces(axes, weights, basis, episode_length, title)
     axes[-1].set_xlabel("time at nominal phase (s)")
@@ -179,16 +199,43 @@ FIGURE_EVERY = 5  # roll-outs between the figures refreshed in TensorBoard durin
 def log_figures(
     writer: SummaryWriter, learner: Any, episode_length: float, name: str, step: int
 ) -> None:
-    """Fig. 2 and Fig. 4 of the learning so far, to TensorBoard's Images tab at ``step``."""
+    """Fig. 2, Fig. 4 and the greedy successes of the learning so far, to TensorBoard's Images
+    tab at ``step``."""
     if learner.history:
-        writer.add_figure(
-            "figures/terminal_cost", cost_figure(learner.history, f"{name}: terminal cost"), step
-        )
+        writer.add_figure(FIG2_TAG, cost_figure(learner.history, f"{name}: terminal cost"), step)
+        success = success_figure(learner.history, f"{name}: greedy success")
+        if success is not None:
+            writer.add_figure(SUCCESS_TAG, success, step)
     writer.add_figure(
-        "figures/force_profiles",
+        FIG4_TAG,
         force_figure(learner.weights, learner.basis, episode_length, f"{name}: learned forces"),
         step,
     )
+
+
+def success_figure(history: list[CycleRecord], title: str) -> plt.Figure | None:
+    """Each experiment's greedy evaluations as a grid (experiments x roll-outs): success,
+    failure, or none that roll-out; ``None`` before the first evaluation."""
+    rows = [(h.index + 1, h.greedy["success"]) for h in history if h.greedy is not None]
+    if not rows:
+        return None
+    R = history[-1].index + 1
+    E = rows[0][1].shape[0]
+    grid = torch.full((E, R), float("nan"))
+    for x, ok in rows:
+        grid[:, x - 1] = ok.float()
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE)
+    cmap = matplotlib.colors.ListedColormap(["tab:red", "tab:green"])
+    cmap.set_bad("white")
+    ax.imshow(grid.numpy(), aspect="auto", cmap=cmap, vmin=0, vmax=1, interpolation="nearest",
+              extent=(0.5, R + 0.5, E - 0.5, -0.5))  # fmt: skip
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("roll-out")
+    ax.set_ylabel("experiment")
+    ax.set_title(f"{title} (green: opened, red: did not)")
+    fig.tight_layout()
+    return fig
 
 
 def save_figure(

@@ -13,15 +13,17 @@ right number at once and a cluster packs its nodes.
   the LWR4).
 * ``--grid key=v1,v2,...`` (repeatable): the cartesian product of every grid key's values; any
   key ``--set`` accepts. ``--set key=value`` (repeatable): fixed overrides for every trial.
-* no ``--address``: a local Ray instance is started and stopped by the command;
+* no ``--address``: a local Ray instance of its own is started and stopped by the command (a
+  cluster that happens to run on the machine is left alone);
   ``--address auto`` or ``ray://host:port``: an existing cluster (``ray start --head``).
 
 Output in ``--out DIR``:
 
 * ``DIR/trials/<task>-s<seed>-<hash>/``: each trial's normal run folder (summary.json,
   policy.pt, TensorBoard events): ``tensorboard --logdir DIR/trials`` compares them all;
-* ``DIR/results.csv``: one row per trial (task, seed, every grid key, success_rate, learned,
-  experiments, mean_rollouts_to_learn, wall_time_s, node, status, error);
+* ``DIR/results.csv``: one row per trial (task, seed, every grid key, robot, success_rate,
+  learned, experiments, mean_rollouts_to_learn, wall_time_s, node (host), node_id (Ray's node id:
+  two nodes on one host are told apart), status, error);
 * ``DIR/results.md``: per task × setting, learned k / n with a 95 % Wilson interval and mean
   roll-outs to learn with a 95 % t-interval; per setting, its worst task.
 
@@ -31,8 +33,11 @@ early stopping of settings that trail on the first tasks.
 
 Rerunning with the same ``--out`` skips trials whose summary.json exists (resume). A trial whose
 process or node dies is retried by Ray (``--retries``) and, if it keeps failing, recorded as
-failed with its error: the sweep finishes and says so (exit 1). Ctrl-C cancels the running
-trials, writes the tables of the finished ones and exits 130.
+failed with its error: the sweep finishes and says so (exit 1). A retried or rerun trial whose
+folder a killed attempt left behind continues from that attempt's last checkpoint (the same
+result as a fresh run: a run is a pure function of its seed), its TensorBoard events purged
+past it; an attempt killed before its first checkpoint leaves nothing that is kept. Ctrl-C
+cancels the running trials, writes the tables of the finished ones and exits 130.
 """
 
 from __future__ import annotations
@@ -64,6 +69,7 @@ RESULT_FIELDS = [
     "mean_rollouts_to_learn",
     "wall_time_s",
     "node",
+    "node_id",
     "status",
     "error",
 ]
@@ -120,8 +126,9 @@ class TrialResult:
     trial: Trial
     status: str  # "done", "skipped" (finished in an earlier sweep), "failed"
     summary: dict[str, Any] = field(default_factory=dict)
-    node: str = ""
+    node: str = ""  # host name
     error: str = ""
+    node_id: str = ""  # Ray's node id ("" where no Ray ran the trial)
 
     def row(self) -> dict[str, Any]:
         s = self.summary
@@ -137,6 +144,7 @@ class TrialResult:
                 "mean_rollouts_to_learn": s.get("mean_rollouts_to_learn", ""),
                 "wall_time_s": s.get("wall_time_s", ""),
                 "node": self.node,
+                "node_id": self.node_id,
                 "status": self.status,
                 "error": self.error,
             }
@@ -201,7 +209,11 @@ def plan_trials(
 
 # ---------------------------------------------------------------------------- one trial
 def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> dict:
-    """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict.
+    """Run one trial into ``out/trials/<id>`` (in a Ray worker, or here); its summary dict, the
+    host's name and the Ray node id (``""`` outside Ray).
+
+    A folder that an earlier attempt (killed, or retried by Ray) left behind is continued from
+    its checkpoint, the events past it purged; one without a checkpoint is cleared first.
 
     ``simulator``: a :class:`torchdoor.sim.batched.SharedSimulator` whose workers to use (see
     :func:`torchdoor.learn.run`), or ``None`` for workers of its own."""
@@ -211,6 +223,9 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
     from torchdoor.sim.task import load_task
 
     logdir = Path(out) / "trials" / trial.trial_id
+    resume = (logdir / "checkpoint.pt").is_file()
+    if logdir.is_dir() and not resume:
+        _clear_attempt(logdir)
     res = run(
         load_task(trial.task),
         trial.load_config(),
@@ -222,8 +237,31 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
         tensorboard=True,
         simulator=simulator,
         robot=trial.load_robot(),
+        resume=resume,
     )
-    return {"summary": res.summary, "node": socket.gethostname()}
+    return {"summary": res.summary, "node": socket.gethostname(), "node_id": _ray_node_id()}
+
+
+def _clear_attempt(logdir: Path) -> None:
+    """Remove what an attempt killed before its first checkpoint wrote (events, run files)."""
+    import shutil
+
+    for path in logdir.iterdir():
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+
+
+def _ray_node_id() -> str:
+    """The id of the Ray node this runs on, ``""`` outside Ray."""
+    try:
+        import ray
+    except ImportError:
+        return ""
+    if not ray.is_initialized():
+        return ""
+    return str(ray.get_runtime_context().get_node_id())
 
 
 def _digest(path: str | Path) -> str:
@@ -255,6 +293,9 @@ def ray_session(address: str | None) -> Iterator[Any]:
     if started_here:
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
         if address is None:
+            # "local": an instance of its own, even where a cluster runs on this machine (an
+            # address of None would join it, and refuse num_cpus)
+            address = "local"
             kwargs["num_cpus"] = os.cpu_count() or 1
         ray.init(address=address, **kwargs)
     try:
@@ -302,7 +343,9 @@ def execute(
             for t in todo:
                 try:
                     got = run_trial(t, workers, str(out), shared)
-                    results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
+                    results[t] = TrialResult(
+                        t, "done", got["summary"], node=got["node"], node_id=got["node_id"]
+                    )
                 except (KeyboardInterrupt, ConfigError):
                     raise
                 except Exception as exc:  # a trial that failed: recorded, the others go on
@@ -326,7 +369,9 @@ def execute(
                 t = pending.pop(ref)
                 try:
                     got = ray.get(ref)
-                    results[t] = TrialResult(t, "done", got["summary"], node=got["node"])
+                    results[t] = TrialResult(
+                        t, "done", got["summary"], node=got["node"], node_id=got["node_id"]
+                    )
                 except Exception as exc:  # a trial that failed (after Ray's retries)
                     cause = getattr(exc, "cause", None) or exc
                     msg = str(cause).strip().splitlines()
