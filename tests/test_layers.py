@@ -27,7 +27,7 @@ PYBULLET_FREE = [
     "torchdoor.learner",
 ]
 COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep",
-            "torchdoor.check"}  # fmt: skip
+            "torchdoor.check", "torchdoor.generate"}  # fmt: skip
 # applications that are not commands of their own (torchdoor.search is ``sweep --search``):
 # they may use the commands' machinery, and no library module may import them either
 APPLICATIONS = COMMANDS | {"torchdoor.search"}
