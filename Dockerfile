@@ -39,8 +39,12 @@ RUN --mount=type=secret,id=cacert --mount=type=bind,source=.,target=/context \
 # the package, built into a wheel in a stage of its own: the image gets the wheel's install, not a
 # second copy of the source
 FROM base AS wheel
+# a C++ compiler for the step plugin (the inner loop inside PyBullet), in this stage only: the
+# image gets the compiled wheel
+RUN apt-get update && apt-get install -y --no-install-recommends g++ \
+    && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
-COPY pyproject.toml README.md ./
+COPY pyproject.toml setup.py README.md ./
 COPY torchdoor ./torchdoor
 COPY urdf ./urdf
 COPY configs ./configs

@@ -1,4 +1,5 @@
-"""Simulation throughput: bare PyBullet stepping against the full closed loop, 1 and 2 processes.
+"""Simulation throughput: bare PyBullet stepping against the full closed loop, with the inner
+loop in Python and inside PyBullet (the step plugin), 1 and 2 processes.
 
 For each number of processes P and worlds per process K this measures world-steps per second
 (one world-step = one ``rollout.dt`` ``stepSimulation`` of one world, 2 ms by default) of
@@ -6,15 +7,19 @@ For each number of processes P and worlds per process K this measures world-step
 (a) **bare**: ``stepSimulation`` of the same worlds as the workers build (LWR4 + mechanism +
     grasp constraint, gravity on; no controller, no torques, no state reads), K separate DIRECT
     clients per process;
-(b) **closed loop**: :func:`torchdoor.sim.rollout.run_rollouts` with the batched torch
-    controller and pytorch-kinematics Jacobians, a zero-weight, zero-noise plan and the latched
-    door, so every roll-out runs its full length.
+(b) **closed loop, Python inner loop** (``physics.inner_loop: python``):
+    :func:`torchdoor.sim.rollout.run_rollouts` with the batched torch controller and
+    pytorch-kinematics Jacobians, a zero-weight, zero-noise plan and the latched door, so every
+    roll-out runs its full length;
+(c) **closed loop, inner loop in PyBullet** (``physics.inner_loop: plugin``): the same roll-outs
+    with torchdoor's step plugin running the inner loop (1)-(2), the springs and the latch inside
+    each physics step (``torchdoor/sim/stepplugin.py``).
 
 Every process is started with ``spawn`` (as the simulator's workers are), calls
 ``torch.set_num_threads(1)``, builds its K worlds, warms up, and waits at a barrier; each process
 times its own worlds, and the aggregate is total world-steps / (last end - first start). The
-table reports the ratio (b)/(a) and the P-process scaling of (b) against 1 process at the same K.
-Issue targets: ratio >= 0.6, 2-process scaling >= 1.8x.
+table reports the ratios (b)/(a) and (c)/(a), (c)/(b), and the P-process scaling of (c) against
+1 process at the same K. Targets: (c)/(a) >= 0.8 at 2 x 32, >= 0.6 at 1 x 8.
 
     python benchmarks/sim_throughput.py                  # 2 s simulated per measurement
     python benchmarks/sim_throughput.py --ks 8 --procs 1 --seconds 4
@@ -33,7 +38,7 @@ import time
 from typing import Any
 
 
-def _build(task_name: str, k: int, seconds: float):
+def _build(task_name: str, k: int, seconds: float, inner_loop: str = "python"):
     """K worlds, kinematics, configs and a zero plan (imports inside: spawn-safe)."""
     import torch
 
@@ -41,11 +46,15 @@ def _build(task_name: str, k: int, seconds: float):
     from torchdoor.learner import Config, Learner, LearnerConfig
     from torchdoor.sim.rollout import RolloutConfig
     from torchdoor.sim.task import load_task
-    from torchdoor.sim.world import World
+    from torchdoor.sim.world import PhysicsSettings, World
 
     torch.set_num_threads(1)
     task = load_task(task_name)
-    cfg = Config(learner=LearnerConfig(sigma2=0.0), rollout=RolloutConfig(episode_length=seconds))
+    cfg = Config(
+        learner=LearnerConfig(sigma2=0.0),
+        rollout=RolloutConfig(episode_length=seconds),
+        physics=PhysicsSettings(inner_loop=inner_loop),
+    )
     worlds = [World(task, cfg.physics, dt=cfg.rollout.dt) for _ in range(k)]
     plan = Learner(cfg, task.target, k, seed=0).plan()
     return worlds, ArmKinematics(), cfg, plan
@@ -87,17 +96,21 @@ def _measure_process(
     from torchdoor.sim.rollout import RolloutConfig
 
     for k in ks:
-        worlds, kin, cfg, plan = _build(task_name, k, seconds)
+        worlds, kin, cfg, plan = _build(task_name, k, seconds, "python")
+        plugged, _, cfg_c, _ = _build(task_name, k, seconds, "plugin")
         # warm-up: a short closed-loop roll-out (first pytorch-kinematics calls, allocations)
         warm = dataclasses.replace(cfg, rollout=RolloutConfig(episode_length=0.2))
         _closed(worlds, kin, warm, plan)  # (its noise table is longer than needed: fine)
+        _closed(plugged, kin, dataclasses.replace(warm, physics=cfg_c.physics), plan)
         n_steps = round(seconds / cfg.rollout.dt)
         barrier.wait()
         steps_a, a0, a1 = _bare(worlds, n_steps)
         barrier.wait()
         steps_b, b0, b1, short = _closed(worlds, kin, cfg, plan)
-        queue.put((rank, k, steps_a, a0, a1, steps_b, b0, b1, short))
-        for w in worlds:
+        barrier.wait()
+        steps_c, c0, c1, short_c = _closed(plugged, kin, cfg_c, plan)
+        queue.put((rank, k, steps_a, a0, a1, steps_b, b0, b1, short, steps_c, c0, c1, short_c))
+        for w in worlds + plugged:
             w.close()
 
 
@@ -152,7 +165,10 @@ def run_config(task_name: str, procs: int, ks: list[int], seconds: float) -> dic
         ta = max(r[2] for r in rs) - min(r[1] for r in rs)
         sb = sum(r[3] for r in rs)
         tb = max(r[5] for r in rs) - min(r[4] for r in rs)
-        out[k] = {"bare": sa / ta, "closed": sb / tb, "short": sum(r[6] for r in rs)}
+        sc = sum(r[7] for r in rs)
+        tc = max(r[9] for r in rs) - min(r[8] for r in rs)
+        out[k] = {"bare": sa / ta, "closed": sb / tb, "plugin": sc / tc,
+                  "short": sum(r[6] + r[10] for r in rs)}  # fmt: skip
     return out
 
 
@@ -200,16 +216,20 @@ def main() -> None:
         f"measurement, {os.cpu_count()} CPUs (world-steps/s, 1 step = "
         f"{1000 * RolloutConfig().dt:g} ms)\n"
     )
-    print("| processes | K | bare steps/s | closed-loop steps/s | ratio (b)/(a) | scaling of (b) |")
-    print("|---:|---:|---:|---:|---:|---:|")
+    print(
+        "| processes | K | (a) bare | (b) closed loop, Python | (b)/(a) | (c) closed loop, plugin "
+        "| (c)/(a) | (c)/(b) | scaling of (c) |"
+    )
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for p, res in results.items():
         for k in args.ks:
             r = res[k]
-            scale = f"{r['closed'] / base[k]['closed']:.2f}x" if base and p != 1 else "-"
+            scale = f"{r['plugin'] / base[k]['plugin']:.2f}x" if base and p != 1 else "-"
             note = f" ({r['short']} ended early)" if r["short"] else ""
             print(
                 f"| {p} | {k} | {r['bare']:,.0f} | {r['closed']:,.0f}{note} | "
-                f"{r['closed'] / r['bare']:.2f} | {scale} |"
+                f"{r['closed'] / r['bare']:.2f} | {r['plugin']:,.0f} | "
+                f"{r['plugin'] / r['bare']:.2f} | {r['plugin'] / r['closed']:.2f} | {scale} |"
             )
     for p, sc in spin.items():
         print(f"\nCPU check: a pure-Python loop in {p} processes ran {sc:.2f}x one process", end="")

@@ -17,7 +17,7 @@ names for existing imports.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 import torch
@@ -212,11 +212,16 @@ class PhysicsSettings:
         solver_iterations: constraint-solver iterations per step.
         gravity: m/s^2 along -z.
         grasp_max_force: force cap of the grasp constraint, N.
+        inner_loop: where the inner loop (1)-(2), the mechanism's springs and latch run:
+            ``auto`` — inside PyBullet (torchdoor's step plugin) where it loads, in Python
+            otherwise (said once); ``plugin`` — inside PyBullet or an error; ``python``. Both
+            paths give the same roll-outs bit for bit; the plugin steps faster.
     """
 
     solver_iterations: int = 30
     gravity: float = 9.81
     grasp_max_force: float = 2000.0
+    inner_loop: Literal["auto", "plugin", "python"] = "auto"
 
     def __post_init__(self) -> None:
         require(self.solver_iterations >= 1, "solver_iterations", "must be >= 1")

@@ -182,9 +182,46 @@ class Mechanism:
             )
         self._threshold = task.latch.threshold  # read every step: plain floats
         self._relatch_below = task.latch.relatch_below
-        self.latched = True
+        self._plugin: int | None = None
+        self._latched = True
         self.latch_enabled = True
         self.reset()
+
+    def use_plugin(self, plugin: int) -> None:
+        """Hand the springs and the latch to the step plugin loaded in this client: it runs
+        :meth:`pre_step` before every step it acts in, and holds the latch's state."""
+        from torchdoor.sim import stepplugin
+
+        springs = self._springs
+        spec = self.task.opening
+        values = [*(k for _, k, _ in springs), *(r for _, _, r in springs), self._threshold,
+                  self._relatch_below, self.task.latch.play, spec.lower, spec.upper]  # fmt: skip
+        ints = [stepplugin.MECHANISM, self.body, self.opening_joint, self.handle_joint,
+                len(springs), *(j for j, _, _ in springs), int(self.latch_enabled),
+                *stepplugin.as_ints(values)]  # fmt: skip
+        if stepplugin.command(self.client, plugin, ints) < 0:
+            raise stepplugin.PluginError("the step plugin refused the mechanism")
+        self._plugin = plugin
+        self.latched = self._latched  # the state as it is now
+
+    @property
+    def latched(self) -> bool:
+        """Whether the latch holds the opening joint (the plugin's state where it runs)."""
+        if self._plugin is None:
+            return self._latched
+        from torchdoor.sim import stepplugin
+
+        return bool(stepplugin.command(self.client, self._plugin, [stepplugin.QUERY]))
+
+    @latched.setter
+    def latched(self, value: bool) -> None:
+        self._latched = value
+        if self._plugin is not None:
+            from torchdoor.sim import stepplugin
+
+            stepplugin.command(
+                self.client, self._plugin, [stepplugin.LATCH, int(value), int(self.latch_enabled)]
+            )
 
     # ------------------------------------------------------------------ state
     def reset(self, latched: bool = True) -> None:
@@ -234,7 +271,7 @@ class Mechanism:
         if not self.latch_enabled:
             return
         handle = pos[self.handle_joint]
-        if self.latched:
+        if self._latched:
             if handle >= self._threshold:
                 self._release_latch()
         elif handle < self._threshold and pos[self.opening_joint] < self._relatch_below:

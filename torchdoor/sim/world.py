@@ -17,7 +17,7 @@ import pybullet as pb
 
 from torchdoor.interface import PhysicsSettings, RolloutConfig  # PhysicsSettings re-exported
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.sim import grasp
+from torchdoor.sim import grasp, stepplugin
 from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
 from torchdoor.sim.robot import Robot
 from torchdoor.sim.task import TaskSpec
@@ -128,6 +128,14 @@ class World:
         self.mechanism = Mechanism(
             self.client, self.task, self._urdf_path, self.robot_spec.base_position
         )
+        # the inner loop inside PyBullet (physics.inner_loop), where the step plugin loads
+        self.plugin = stepplugin.load(self.client, self.physics.inner_loop)
+        if self.plugin is not None:
+            arm = [stepplugin.ARM, self.robot.body, len(self.robot.joints), *self.robot.joints]
+            if stepplugin.command(self.client, self.plugin, arm) < 0:
+                raise stepplugin.PluginError("the step plugin refused the arm")
+            self.mechanism.use_plugin(self.plugin)
+            self._law = stepplugin.LawSender(self.client, self.plugin)
         self.constraint = None
         # what every physics step needs, bound once (the step runs ~10^5 times per roll-out)
         self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
@@ -389,6 +397,28 @@ def step_worlds(
     Returns:
         ``(q, qdot)`` (K, n) read at the start of the last step.
     """
+    plugged = [i for i, w in enumerate(worlds) if w.plugin is not None]
+    if not plugged:
+        return _step_worlds_in_python(worlds, n_steps, bias, gain, guard)
+    if len(plugged) == len(worlds):
+        return _step_worlds_in_pybullet(worlds, n_steps, bias, gain, guard)
+    # a batch of worlds with and without the plugin: each part on its own path (rows are
+    # independent, so the results are those of stepping every world alone)
+    q, qd = np.empty(bias.shape), np.empty(bias.shape)
+    rest = [i for i in range(len(worlds)) if i not in plugged]
+    for idx, stepper in ((plugged, _step_worlds_in_pybullet), (rest, _step_worlds_in_python)):
+        q[idx], qd[idx] = stepper([worlds[i] for i in idx], n_steps, bias[idx], gain[idx], guard)
+    return q, qd
+
+
+def _step_worlds_in_python(
+    worlds: Sequence[World],
+    n_steps: int,
+    bias: np.ndarray,
+    gain: np.ndarray,
+    guard: tuple[np.ndarray, np.ndarray] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`step_worlds`' inner loop in Python: five PyBullet calls per world and step."""
     limit = worlds[0].robot.torque_limits
     lo = -limit
     minimum, maximum = np.minimum, np.maximum
@@ -419,6 +449,30 @@ def step_worlds(
         for step, t in zip(steps, tau.tolist(), strict=True):
             step(t)
     return x[:, :n], x[:, n : 2 * n]
+
+
+def _step_worlds_in_pybullet(
+    worlds: Sequence[World],
+    n_steps: int,
+    bias: np.ndarray,
+    gain: np.ndarray,
+    guard: tuple[np.ndarray, np.ndarray] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`step_worlds` with the law run by each world's step plugin: one command with the
+    law, then ``stepSimulation`` only. The same arithmetic, so the same states bit for bit."""
+    n = bias.shape[1]
+    q, qd = np.empty((len(worlds), n)), np.empty((len(worlds), n))
+    step = pb.stepSimulation
+    for i, w in enumerate(worlds):
+        w._law.send(bias[i], gain[i], guard, w.robot.torque_limits, n_steps)
+        c, dt = w.client, w._dt
+        for _ in range(n_steps - 1):
+            step(c)
+            w.time += dt
+        q[i], qd[i] = w.joint_state()  # at the start of the last step, as the Python loop
+        step(c)
+        w.time += dt
+    return q, qd
 
 
 __all__ = [

@@ -1,0 +1,162 @@
+"""The inner loop inside PyBullet (``torchdoor/sim/stepplugin.py``, ``plugin/torchdoor_step.cpp``):
+the plugin is built by the install, its law is numpy's bit for bit, and roll-outs, mechanism
+checks and learning are the same on both paths; without the plugin the Python loop runs."""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+
+import numpy as np
+import pybullet as pb
+import pytest
+import torch
+
+from torchdoor.learner import Learner, load_config
+from torchdoor.robots import load_robot
+from torchdoor.sim import stepplugin
+from torchdoor.sim.checks import check_mechanism
+from torchdoor.sim.rollout import run_rollouts
+from torchdoor.sim.task import load_task
+from torchdoor.sim.world import PhysicsSettings, World, inner_loop_law, step_worlds
+
+
+def test_the_install_built_the_plugin() -> None:
+    """``pip install -e .`` compiles it where a compiler is found (CI's machines have one)."""
+    path = stepplugin.plugin_path()
+    assert path is not None and path.is_file()
+    w = World(load_task("door"))  # physics.inner_loop: auto
+    try:
+        assert w.plugin is not None
+    finally:
+        w.close()
+
+
+def test_the_plugins_law_is_numpys_bit_for_bit() -> None:
+    """One row of the law, ``bias + gain [q; qdot] + g``, against numpy's ``(gain * x).sum(-1)``
+    (its pairwise order) on 5,000 random rows with magnitudes over eight decades."""
+    stepplugin._pybullet_symbols_global()
+    lib = ctypes.CDLL(str(stepplugin.plugin_path()))
+    row = lib.torchdoor_law_row
+    row.restype = ctypes.c_double
+    ptr = ctypes.POINTER(ctypes.c_double)
+    row.argtypes = [ctypes.c_double, ptr, ptr, ctypes.c_int, ctypes.c_double]
+    rng = np.random.default_rng(0)
+    mismatches = 0
+    for _ in range(100):
+        K = int(rng.integers(1, 8))
+        gain = rng.normal(size=(K, 7, 14)) * 10.0 ** rng.integers(-4, 4, size=(K, 7, 14))
+        bias, x = rng.normal(size=(K, 7)), rng.normal(size=(K, 21)) * 10.0 ** rng.integers(-3, 3)
+        tau = bias + (gain * x[:, None, :14]).sum(-1) + x[:, 14:]
+        for k in range(K):
+            xk = np.ascontiguousarray(x[k, :14])
+            for i in range(7):
+                g = np.ascontiguousarray(gain[k, i])
+                got = row(bias[k, i], g.ctypes.data_as(ptr), xk.ctypes.data_as(ptr), 7,
+                          x[k, 14 + i])  # fmt: skip
+                mismatches += got != tau[k, i]
+    assert mismatches == 0
+
+
+def test_doubles_cross_the_plugin_arguments_exactly() -> None:
+    """PyBullet passes a plugin's float arguments as float32; the int halves of a double's
+    bits carry it exactly."""
+    values = np.array([-0.04, 1 / 3, 1e-300, 12345.678901234567, -0.0])
+    ints = stepplugin.as_ints(values)
+    assert len(ints) == 2 * len(values) and all(-(2**31) <= i < 2**31 for i in ints)
+    back = np.asarray(ints, dtype=np.int32).view(np.float64)
+    assert np.array_equal(back, values) and np.signbit(back[-1])
+
+
+def _rollouts(task: str, robot: str, inner_loop: str, seed: int) -> object:
+    cfg = load_config(overrides=[f"physics.inner_loop={inner_loop}", "rollout.episode_length=3.0"])
+    spec, t = load_robot(robot), load_task(task)
+    worlds = [World(t, cfg.physics, dt=cfg.rollout.dt, robot=spec) for _ in range(3)]
+    try:
+        assert all((w.plugin is not None) == (inner_loop == "plugin") for w in worlds)
+        plan = Learner(cfg, t.target, 3, n_dims=6 if t.learn_torques else 3, seed=seed).plan()
+        return run_rollouts(worlds, spec.kinematics(), plan, cfg.rollout, cfg.controller,
+                            cfg.policy)  # fmt: skip
+    finally:
+        for w in worlds:
+            w.close()
+
+
+PAIRS = [("door", "lwr4"), ("knob_door", "lwr4"), ("cabinet_door", "iiwa"), ("drawer", "panda")]
+
+
+@pytest.mark.parametrize(("task", "robot"), PAIRS)
+def test_rollouts_are_the_same_on_both_paths(task: str, robot: str) -> None:
+    """Exploring roll-outs (noise, the controller, the latch freed and the door opened) with the
+    inner loop in Python and in the plugin: every recorded signal equal, bit for bit."""
+    a, b = _rollouts(task, robot, "python", 1), _rollouts(task, robot, "plugin", 1)
+    for name in a.__dataclass_fields__:
+        assert torch.equal(getattr(a, name), getattr(b, name)), name
+    assert bool(a.success.any()) or float(a.max_opening.max()) > 0  # it did move something
+
+
+def test_a_law_acts_only_for_its_steps() -> None:
+    """Past the steps a law was sent for, a stepSimulation steps the bare world (no torques,
+    no springs), as it does on the Python path: a flush or a benchmark's bare stepping."""
+    states = {}
+    for mode in ("python", "plugin"):
+        w = World(load_task("door"), PhysicsSettings(inner_loop=mode))
+        try:
+            w.reset()
+            D = np.asarray(w.robot_spec.joint_damping)
+            bias, gain = inner_loop_law(np.ones((1, 7)), D)
+            step_worlds([w], 5, bias, gain, None)
+            for _ in range(5):
+                pb.stepSimulation(physicsClientId=w.client)
+            states[mode] = np.concatenate([*w.robot.state(), w.mechanism.joint_positions()])
+        finally:
+            w.close()
+    assert np.array_equal(states["python"], states["plugin"])
+
+
+def test_the_mechanism_checks_are_the_same_on_both_paths() -> None:
+    for task, robot in (("cabinet_door", "lwr4"), ("knob_door", "panda")):
+        reports = {}
+        for mode in ("python", "plugin"):
+            w = World(load_task(task), PhysicsSettings(inner_loop=mode), robot=load_robot(robot))
+            try:
+                reports[mode] = check_mechanism(w.task, world=w)
+            finally:
+                w.close()
+        assert reports["python"].passed and reports["plugin"].passed
+        assert reports["python"].figures == reports["plugin"].figures
+
+
+def test_without_the_plugin_the_python_loop_runs_and_says_so_once(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    monkeypatch.setattr(stepplugin, "plugin_path", lambda: None)
+    monkeypatch.setattr(stepplugin, "_said", set())
+    with caplog.at_level(logging.WARNING, logger="torchdoor.sim.stepplugin"):
+        worlds = [World(load_task("door")) for _ in range(2)]
+    try:
+        assert all(w.plugin is None for w in worlds)
+        said = [r for r in caplog.records if "inner loop runs in Python" in r.getMessage()]
+        assert len(said) == 1
+    finally:
+        for w in worlds:
+            w.close()
+    with pytest.raises(stepplugin.PluginError, match=r"physics\.inner_loop: python"):
+        World(load_task("door"), PhysicsSettings(inner_loop="plugin"))
+
+
+@pytest.mark.slow
+def test_learning_is_the_same_on_both_paths(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A short learning run (2 experiments x 3 roll-outs, 2 workers) on each path: the same
+    summary and weights."""
+    from torchdoor.learn import run
+
+    out = {}
+    for mode in ("python", "plugin"):
+        cfg = load_config(overrides=[f"physics.inner_loop={mode}", "learner.rollouts=3"])
+        res = run(load_task("door"), cfg, 2, 2, 4, tmp_path / mode, progress=False,
+                  tensorboard=False)  # fmt: skip
+        out[mode] = res
+    a, b = out["python"], out["plugin"]
+    assert a.summary["terminal_cost"] == b.summary["terminal_cost"]
+    assert torch.equal(a.learner.weights, b.learner.weights)

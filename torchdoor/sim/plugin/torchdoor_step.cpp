@@ -1,0 +1,378 @@
+// torchdoor's inner loop (1)-(2) inside PyBullet: a physics-server plugin whose pre-tick callback
+// runs, before every simulation step of its client, what torchdoor.sim.world.step_worlds and
+// torchdoor.sim.mechanism.Mechanism.pre_step do in Python:
+//
+//   arm:       tau = clip(bias + gain [q; qdot] + g(q) - guard, -limit, limit), set as torques,
+//              g(q) PyBullet's inverse dynamics at zero velocity and acceleration, the guard
+//              damping the speed above each joint's onset;
+//   mechanism: the springs' torques -k (q - rest), the latch freed once the handle reaches its
+//              threshold and engaged again once it is back below with the opening below
+//              relatch_below (joint limits switched at run time).
+//
+// Python sets the affine law (bias, gain), the guard and the torque limits once per outer step
+// (executePluginCommand) and then only calls stepSimulation. The arithmetic is numpy's, in
+// numpy's order (the products summed pairwise, 8-way unrolled, as numpy's reduction of a
+// contiguous row does), so a roll-out is the same bit for bit on either path; compile with
+// -ffp-contract=off (no fused multiply-add).
+//
+// Commands, all in the integer arguments: PyBullet passes a plugin's float arguments as float32,
+// so every double travels as the two int32 halves of its bits (D(...) below: 2 ints each).
+//   1 ARM        [1, body, n, joint indices (n)]
+//   2 MECHANISM  [2, body, opening joint, handle joint, n springs, spring joints...,
+//                 latch enabled, D(k...), D(rest...), D(threshold, relatch_below, play,
+//                 opening lower, opening upper)]
+//   3 LAW        [3, first row, rows, steps, D(per row: bias, gain (2n))]: the law acts for
+//                the next ``steps`` ticks only (a stepSimulation Python makes beyond them, say
+//                to flush a command, steps the bare world as the Python path does)
+//   4 LATCH      [4, latched, enabled]: the state Python's reset left the latch in
+//   5 QUERY      returns 1 if latched, 0 if not (the mechanism's latch state for Python)
+//   6 OFF        the inner loop stops acting (the arm's torques are Python's again)
+//   7 LIMITS     [7, guard on, D(onset (n), guard damping (n), torque limit (n))]
+// Every command returns 0 on success (5: the state), -1 on a malformed one.
+
+#include <math.h>
+#include <string.h>
+
+#include "PhysicsClientC_API.h"
+#include "SharedMemoryPublic.h"
+#include "plugins/b3PluginContext.h"
+
+#define MAX_JOINTS 16
+
+struct Arm
+{
+	int body;
+	int n;
+	int joints[MAX_JOINTS];
+	int u_index[MAX_JOINTS];
+	double bias[MAX_JOINTS];
+	double gain[MAX_JOINTS][2 * MAX_JOINTS];
+	double onset[MAX_JOINTS];
+	double guard[MAX_JOINTS];
+	double limit[MAX_JOINTS];
+	int guard_on;
+	int has_law;
+};
+
+struct Latch
+{
+	int body;
+	int opening, handle;
+	int u_index[2];
+	int n_springs;
+	int spring_joint[2];
+	double k[2], rest[2];
+	double threshold, relatch_below, play, lower, upper;
+	int enabled, latched;
+};
+
+struct State
+{
+	int active;
+	int remaining;  // ticks the current law still acts for
+	struct Arm arm;
+	int has_latch;
+	struct Latch latch;
+};
+
+// a double sent as the two int32 halves of its bits
+static double D(const int* p)
+{
+	double d;
+	memcpy(&d, p, sizeof(double));
+	return d;
+}
+
+// numpy's sum of a contiguous row of n doubles (its pairwise_sum for n <= 128)
+static double pairwise_sum(const double* a, int n)
+{
+	if (n < 8)
+	{
+		double res = 0.0;
+		for (int i = 0; i < n; i++) res += a[i];
+		return res;
+	}
+	double r[8];
+	int i;
+	for (int j = 0; j < 8; j++) r[j] = a[j];
+	for (i = 8; i < n - (n % 8); i += 8)
+		for (int j = 0; j < 8; j++) r[j] += a[i + j];
+	double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+	for (; i < n; i++) res += a[i];
+	return res;
+}
+
+// the plugin's own client caches no body until it syncs: its joint lookups (b3GetJointInfo,
+// b3GetJointState) need the cache, so every set-up command syncs first
+static void sync_bodies(b3PhysicsClientHandle c)
+{
+	b3SubmitClientCommandAndWaitStatus(c, b3InitSyncBodyInfoCommand(c));
+}
+
+extern "C"
+{
+	// one row of the law: bias + gain . [q; qdot] (numpy's product, then its pairwise sum) + g,
+	// x = [q; qdot] (2n values); exported for the tests, which compare it with numpy
+	B3_SHARED_API double torchdoor_law_row(double bias, const double* gain, const double* x, int n,
+										   double g)
+	{
+		double prod[2 * MAX_JOINTS];
+		for (int j = 0; j < 2 * n; j++) prod[j] = gain[j] * x[j];
+		return bias + pairwise_sum(prod, 2 * n) + g;
+	}
+}
+
+static int u_index_of(b3PhysicsClientHandle c, int body, int joint)
+{
+	struct b3JointInfo info;
+	if (!b3GetJointInfo(c, body, joint, &info)) return -1;
+	return info.m_uIndex;
+}
+
+// whether the state of every listed joint of ``body`` can be read (the cache knows them)
+static int readable(b3PhysicsClientHandle c, int body, const int* joints, int n)
+{
+	b3SharedMemoryStatusHandle st =
+		b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, body));
+	if (b3GetStatusType(st) != CMD_ACTUAL_STATE_UPDATE_COMPLETED) return 0;
+	for (int j = 0; j < n; j++)
+	{
+		struct b3JointSensorState s;
+		if (!b3GetJointState(c, st, joints[j], &s)) return 0;
+	}
+	return 1;
+}
+
+static void set_limits(b3PhysicsClientHandle c, const struct Latch* l, double lower, double upper)
+{
+	b3SharedMemoryCommandHandle cmd = b3InitChangeDynamicsInfo(c);
+	b3ChangeDynamicsInfoSetJointLimit(cmd, l->body, l->opening, lower, upper);
+	b3SubmitClientCommandAndWaitStatus(c, cmd);
+}
+
+static void arm_step(b3PhysicsClientHandle c, struct Arm* a)
+{
+	const int n = a->n;
+	double x[3 * MAX_JOINTS];  // [q; qdot; g(q)], as Python's row
+	b3SharedMemoryStatusHandle st =
+		b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, a->body));
+	for (int j = 0; j < n; j++)
+	{
+		struct b3JointSensorState s;
+		b3GetJointState(c, st, a->joints[j], &s);
+		x[j] = s.m_jointPosition;
+		x[n + j] = s.m_jointVelocity;
+	}
+	double zeros[MAX_JOINTS] = {0};
+	b3SharedMemoryCommandHandle id =
+		b3CalculateInverseDynamicsCommandInit2(c, a->body, x, n, zeros, zeros, n);
+	b3CalculateInverseDynamicsSetFlags(id, 0);
+	st = b3SubmitClientCommandAndWaitStatus(c, id);
+	int dofs = 0;
+	b3GetStatusInverseDynamicsJointForces(st, 0, &dofs, 0);
+	if (dofs == n) b3GetStatusInverseDynamicsJointForces(st, 0, 0, x + 2 * n);
+	double tau[MAX_JOINTS];
+	int past = 0;
+	for (int i = 0; i < n; i++)
+	{
+		tau[i] = torchdoor_law_row(a->bias[i], a->gain[i], x, n, x[2 * n + i]);
+		if (a->guard_on && fabs(x[n + i]) - a->onset[i] > 0) past = 1;
+	}
+	if (past)  // numpy: tau - damping * sign(qd) * maximum(excess, 0), where any joint is past
+	{
+		for (int i = 0; i < n; i++)
+		{
+			double qd = x[n + i];
+			double excess = fabs(qd) - a->onset[i];
+			double sign = qd > 0 ? 1.0 : (qd < 0 ? -1.0 : (qd == 0 ? 0.0 : qd));  // np.sign
+			double over = (isnan(excess) || excess > 0.0) ? excess : 0.0;  // np.maximum
+			tau[i] = tau[i] - a->guard[i] * sign * over;
+		}
+	}
+	b3SharedMemoryCommandHandle cmd = b3JointControlCommandInit2(c, a->body, CONTROL_MODE_TORQUE);
+	for (int i = 0; i < n; i++)
+	{
+		// numpy's maximum, then minimum (both keep a NaN)
+		double t = (isnan(tau[i]) || tau[i] > -a->limit[i]) ? tau[i] : -a->limit[i];
+		t = (isnan(t) || t < a->limit[i]) ? t : a->limit[i];
+		b3JointControlSetDesiredForceTorque(cmd, a->u_index[i], t);
+	}
+	b3SubmitClientCommandAndWaitStatus(c, cmd);
+}
+
+static void latch_step(b3PhysicsClientHandle c, struct Latch* l)
+{
+	b3SharedMemoryStatusHandle st =
+		b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, l->body));
+	double pos[2];
+	for (int j = 0; j < 2; j++)
+	{
+		struct b3JointSensorState s;
+		b3GetJointState(c, st, j, &s);
+		pos[j] = s.m_jointPosition;
+	}
+	for (int s = 0; s < l->n_springs; s++)
+	{
+		int j = l->spring_joint[s];
+		b3SharedMemoryCommandHandle cmd =
+			b3JointControlCommandInit2(c, l->body, CONTROL_MODE_TORQUE);
+		b3JointControlSetDesiredForceTorque(cmd, l->u_index[j], -l->k[s] * (pos[j] - l->rest[s]));
+		b3SubmitClientCommandAndWaitStatus(c, cmd);
+	}
+	if (!l->enabled) return;
+	double handle = pos[l->handle], opening = pos[l->opening];
+	if (l->latched)
+	{
+		if (handle >= l->threshold)
+		{
+			set_limits(c, l, l->lower, l->upper);
+			l->latched = 0;
+		}
+	}
+	else if (handle < l->threshold && opening < l->relatch_below)
+	{
+		set_limits(c, l, l->lower, opening > l->play ? opening : l->play);  // Python's max
+		l->latched = 1;
+	}
+}
+
+extern "C"
+{
+	B3_SHARED_API int initPlugin_torchdoor_step(struct b3PluginContext* context)
+	{
+		struct State* s = new State;
+		memset(s, 0, sizeof(State));
+		context->m_userPointer = s;
+		return SHARED_MEMORY_MAGIC_NUMBER;
+	}
+
+	B3_SHARED_API void exitPlugin_torchdoor_step(struct b3PluginContext* context)
+	{
+		delete (struct State*)context->m_userPointer;
+		context->m_userPointer = 0;
+	}
+
+	B3_SHARED_API int preTickPluginCallback_torchdoor_step(struct b3PluginContext* context)
+	{
+		struct State* s = (struct State*)context->m_userPointer;
+		if (!s || !s->active || !s->arm.has_law || s->remaining <= 0) return 0;
+		s->remaining--;
+		// the order of Python's step: the arm's torques, then the mechanism's springs and latch
+		arm_step(context->m_physClient, &s->arm);
+		if (s->has_latch) latch_step(context->m_physClient, &s->latch);
+		return 0;
+	}
+
+	B3_SHARED_API int executePluginCommand_torchdoor_step(struct b3PluginContext* context,
+														  const struct b3PluginArguments* args)
+	{
+		struct State* s = (struct State*)context->m_userPointer;
+		b3PhysicsClientHandle c = context->m_physClient;
+		if (!s || args->m_numInts < 1) return -1;
+		switch (args->m_ints[0])
+		{
+			case 1:  // ARM
+			{
+				int n = args->m_numInts >= 3 ? args->m_ints[2] : -1;
+				if (n < 1 || n > MAX_JOINTS || args->m_numInts != 3 + n) return -1;
+				sync_bodies(c);
+				s->arm.body = args->m_ints[1];
+				s->arm.n = n;
+				for (int j = 0; j < n; j++)
+				{
+					s->arm.joints[j] = args->m_ints[3 + j];
+					s->arm.u_index[j] = u_index_of(c, s->arm.body, s->arm.joints[j]);
+					if (s->arm.u_index[j] < 0) return -1;
+				}
+				if (!readable(c, s->arm.body, s->arm.joints, n)) return -1;
+				s->arm.has_law = 0;
+				s->active = 1;
+				return 0;
+			}
+			case 2:  // MECHANISM
+			{
+				if (args->m_numInts < 5) return -1;
+				int ns = args->m_ints[4];
+				if (ns < 0 || ns > 2 || args->m_numInts != 6 + ns + 2 * (2 * ns + 5)) return -1;
+				const int* f = args->m_ints + 6 + ns;  // the doubles, 2 ints each
+				sync_bodies(c);
+				struct Latch* l = &s->latch;
+				l->body = args->m_ints[1];
+				l->opening = args->m_ints[2];
+				l->handle = args->m_ints[3];
+				l->n_springs = ns;
+				int both[2] = {0, 1};
+				for (int j = 0; j < 2; j++)
+				{
+					l->u_index[j] = u_index_of(c, l->body, j);
+					if (l->u_index[j] < 0) return -1;
+				}
+				if (!readable(c, l->body, both, 2)) return -1;
+				for (int k = 0; k < ns; k++)
+				{
+					l->spring_joint[k] = args->m_ints[5 + k];
+					l->k[k] = D(f + 2 * k);
+					l->rest[k] = D(f + 2 * (ns + k));
+				}
+				l->enabled = args->m_ints[5 + ns];
+				l->threshold = D(f + 2 * (2 * ns));
+				l->relatch_below = D(f + 2 * (2 * ns + 1));
+				l->play = D(f + 2 * (2 * ns + 2));
+				l->lower = D(f + 2 * (2 * ns + 3));
+				l->upper = D(f + 2 * (2 * ns + 4));
+				l->latched = 1;
+				s->has_latch = 1;
+				return 0;
+			}
+			case 3:  // LAW
+			{
+				int n = s->arm.n, per = 2 * n + 1;
+				if (args->m_numInts < 4 || n < 1) return -1;
+				int first = args->m_ints[1], rows = args->m_ints[2];
+				if (first < 0 || rows < 1 || first + rows > n || args->m_numInts != 4 + 2 * rows * per)
+					return -1;
+				for (int r = 0; r < rows; r++)
+				{
+					const int* f = args->m_ints + 4 + 2 * r * per;
+					int i = first + r;
+					s->arm.bias[i] = D(f);
+					for (int j = 0; j < 2 * n; j++) s->arm.gain[i][j] = D(f + 2 * (1 + j));
+				}
+				if (first + rows == n)
+				{
+					s->arm.has_law = 1;
+					s->remaining = args->m_ints[3];
+				}
+				s->active = 1;
+				return 0;
+			}
+			case 7:  // LIMITS
+			{
+				int n = s->arm.n;
+				if (n < 1 || args->m_numInts != 2 + 2 * 3 * n) return -1;
+				const int* f = args->m_ints + 2;
+				for (int i = 0; i < n; i++)
+				{
+					s->arm.onset[i] = D(f + 2 * i);
+					s->arm.guard[i] = D(f + 2 * (n + i));
+					s->arm.limit[i] = D(f + 2 * (2 * n + i));
+				}
+				s->arm.guard_on = args->m_ints[1];
+				return 0;
+			}
+			case 4:  // LATCH
+			{
+				if (args->m_numInts != 3) return -1;
+				s->latch.latched = args->m_ints[1];
+				s->latch.enabled = args->m_ints[2];
+				return 0;
+			}
+			case 5:  // QUERY
+				return s->latch.latched;
+			case 6:  // OFF
+				s->active = 0;
+				return 0;
+		}
+		return -1;
+	}
+}
