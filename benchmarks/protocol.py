@@ -18,8 +18,16 @@ Each record also keeps, per roll-out and experiment, the exploring roll-out's su
 opening and time to the target, and the greedy roll-out's success and final opening: what the
 README's diagnoses of slow and missed experiments are read from.
 
+With ``--diagnose N`` it then splits every experiment that learned after more than N
+roll-outs, or never, into two stages: ``search`` (the roll-outs up to and including its first
+exploring success: exploration has not yet opened the mechanism) and ``carry`` (the roll-outs
+after it until the greedy policy has learned), and counts the carry stage's failed greedy
+roll-outs that ended within 10 % of the target (a policy that does the motion but runs out of
+time) — per task, then one line per such experiment.
+
     python benchmarks/protocol.py --tasks door cabinet_door --seeds 0 1 2 3 4 --out /tmp/p
     python benchmarks/protocol.py --tasks configs/tasks/variants --seeds 0 1 -e 10
+    python benchmarks/protocol.py --robot iiwa --tasks knob_door --out /tmp/p --diagnose 6
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ import argparse
 import json
 import statistics
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -109,6 +118,109 @@ def run_one(
     return record
 
 
+@dataclass(frozen=True)
+class SlowExperiment:
+    """One slow or missed experiment, read from its record's per-roll-out rows.
+
+    Attributes:
+        seed, experiment: where it is.
+        learned_at: roll-outs to learn (None: never).
+        first_success: 1-based roll-out of its first exploring success (None: none).
+        search, carry: roll-outs in each stage (see the module docstring).
+        greedy_fail: failed greedy roll-outs in the carry stage.
+        greedy_close: of those, the ones that ended within ``close`` of the target.
+        first_open_time: s at which the first exploring success reached the target.
+    """
+
+    seed: int
+    experiment: int
+    learned_at: int | None
+    first_success: int | None
+    search: int
+    carry: int
+    greedy_fail: int
+    greedy_close: int
+    first_open_time: float | None
+
+
+def slow_experiments(
+    record: dict[str, Any], target: float, slow: int, close: float
+) -> list[SlowExperiment]:
+    """The experiments of one record that learned after more than ``slow`` roll-outs or never.
+
+    ``target`` is the task's success opening (rad or m); ``close`` a fraction of it.
+    """
+    R = len(record["explore_success"])
+    out = []
+    for e, learned_at in enumerate(record["rollouts_to_learn"]):
+        if learned_at is not None and learned_at <= slow:
+            continue
+        explore = [row[e] for row in record["explore_success"]]
+        first = next((i + 1 for i, ok in enumerate(explore) if ok), None)
+        end = R if learned_at is None else learned_at
+        search = end if first is None else min(first, end)
+        carry = end - search
+        fails = close_ = 0
+        if first is not None:
+            for i in range(first - 1, end):  # the greedy after roll-outs first .. end
+                ok = record["greedy_success"][i]
+                if ok is None or ok[e]:
+                    continue
+                fails += 1
+                close_ += record["greedy_opening"][i][e] >= (1.0 - close) * target
+        t_open = None if first is None else record["explore_time_to_open"][first - 1][e]
+        out.append(
+            SlowExperiment(
+                record["seed"], e, learned_at, first, search, carry, fails, close_, t_open
+            )
+        )
+    return out
+
+
+def summary_row(name: str, slow: list[SlowExperiment], n: int) -> str:
+    """One markdown row: counts, mean stages, close share, median first-open time."""
+    if not slow:
+        return f"| {name} | 0/{n} | | | | |"
+    fails = sum(s.greedy_fail for s in slow)
+    close = sum(s.greedy_close for s in slow)
+    times = [s.first_open_time for s in slow if s.first_open_time is not None]
+    med = f"{statistics.median(times):.1f} s" if times else "–"
+    share = f"{close}/{fails}" if fails else "–"
+    return (
+        f"| {name} | {len(slow)}/{n} | {statistics.fmean(s.search for s in slow):.1f} | "
+        f"{statistics.fmean(s.carry for s in slow):.1f} | {share} | {med} |"
+    )
+
+
+def diagnose(records: list[dict[str, Any]], slow: int, close: float = 0.1) -> str:
+    """The ``--diagnose`` report: per task a row of :func:`summary_row`, then one line per slow
+    or missed experiment."""
+    from torchdoor.sim.task import load_task
+
+    by_task: dict[str, list[dict[str, Any]]] = {}
+    for rec in records:
+        by_task.setdefault(rec["task"], []).append(rec)
+    lines = [
+        f"| task | slow (> {slow}) or missed | search | carry | greedy fails within "
+        f"{100 * close:.0f} % of target | first success reached target at (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    detail = []
+    for name, recs in by_task.items():
+        target = load_task(name).target
+        found = [s for r in recs for s in slow_experiments(r, target, slow, close)]
+        lines.append(summary_row(name, found, sum(len(r["kinds"]) for r in recs)))
+        detail += [(name, s) for s in found]
+    for name, s in detail:
+        t = "–" if s.first_open_time is None else f"{s.first_open_time:.1f} s"
+        lines.append(
+            f"{name} s{s.seed} e{s.experiment}: learned at {s.learned_at}, first exploring "
+            f"success {s.first_success} (target at {t}), search {s.search}, carry {s.carry}, "
+            f"greedy fails {s.greedy_fail} ({s.greedy_close} within {100 * close:.0f} %)"
+        )
+    return "\n".join(lines)
+
+
 def expand(tasks: list[str]) -> list[str]:
     out: list[str] = []
     for t in tasks:
@@ -161,6 +273,13 @@ def main() -> None:
     ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", type=Path, required=True, help="folder of per-(task, seed) records")
+    ap.add_argument(
+        "--diagnose",
+        type=int,
+        metavar="N",
+        default=None,
+        help="then split the experiments slower than N roll-outs into stages",
+    )
     args = ap.parse_args()
     import torch
 
@@ -186,6 +305,8 @@ def main() -> None:
         f"{args.rollouts}, settings {args.set}\n"
     )
     print(table(records, args.rollouts))
+    if args.diagnose is not None:
+        print("\n" + diagnose(records, args.diagnose))
     print(f"\ntotal wall time {time.monotonic() - t0:.0f} s")
 
 

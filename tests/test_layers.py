@@ -28,9 +28,10 @@ PYBULLET_FREE = [
 ]
 COMMANDS = {"torchdoor.learn", "torchdoor.replay", "torchdoor.report", "torchdoor.sweep",
             "torchdoor.check", "torchdoor.generate"}  # fmt: skip
-# applications that are not commands of their own (torchdoor.search is ``sweep --search``):
-# they may use the commands' machinery, and no library module may import them either
-APPLICATIONS = COMMANDS | {"torchdoor.search"}
+# applications that are not commands of their own (torchdoor.search is ``sweep --search``,
+# torchdoor.trials the sweep's, report's and search's shared machinery): no library module may
+# import them either
+APPLICATIONS = COMMANDS | {"torchdoor.search", "torchdoor.trials"}
 
 
 def test_maths_interface_and_learner_import_without_pybullet() -> None:
@@ -113,3 +114,16 @@ def test_layers_point_down() -> None:
             offenders[module] = sorted(bad)
     assert offenders == {}
     assert _layer("torchdoor.learn") is None and _layer("torchdoor.sim.world") == "sim"
+
+
+def test_no_two_modules_import_each_other() -> None:
+    """The import graph of torchdoor's modules has no cycle of two (search and sweep used to)."""
+    graph = {}
+    for path in PACKAGE.rglob("*.py"):
+        module = "torchdoor." + ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
+        graph[module.removesuffix(".__init__")] = {
+            m for m in _imports(path) if m.startswith("torchdoor.")
+        }
+    pairs = sorted((a, b) for a, deps in graph.items() for b in deps
+                   if a < b and a in graph.get(b, set()))  # fmt: skip
+    assert pairs == []

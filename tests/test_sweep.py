@@ -10,7 +10,8 @@ import yaml
 
 from torchdoor.config import ConfigError
 from torchdoor.paths import TASKS_DIR
-from torchdoor.sweep import Trial, TrialResult, aggregate, main, parse_grid, plan_trials
+from torchdoor.sweep import main
+from torchdoor.trials import Trial, TrialResult, aggregate, parse_grid, plan_trials
 
 
 def test_grid_is_parsed_and_checked() -> None:
@@ -138,7 +139,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
     before its first checkpoint is cleared."""
     from interrupting import interrupt_simulator_at
 
-    from torchdoor.sweep import execute, run_trial
+    from torchdoor.trials import execute, run_trial
 
     (trial,) = plan_trials(["door"], [0], [], [], experiments=2, rollouts=3)
     straight = tmp_path / "straight"
@@ -164,7 +165,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
     stale = out / "trials" / "stale"
     stale.mkdir()
     (stale / "events.out.tfevents.0.stale").write_bytes(b"partial")
-    from torchdoor.sweep import _clear_attempt
+    from torchdoor.trials import _clear_attempt
 
     _clear_attempt(stale)
     assert list(stale.iterdir()) == []

@@ -46,7 +46,7 @@ from torchdoor.config import ConfigError
 from torchdoor.learner import DEFAULT_CONFIG, Config
 from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
 from torchdoor.storage import load_tensors
-from torchdoor.sweep import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
+from torchdoor.trials import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
 
 PAPER = {"drawer": ("100 %", 10.0)}
 PAPER_DEFAULT = ("100 %", 6.0)

@@ -90,7 +90,7 @@ def evaluate(setting: dict[str, Any], plan: dict[str, Any]) -> None:
     """Tune's trainable: one sampled ``setting`` on every task × seed of ``plan``."""
     from ray import tune
 
-    from torchdoor.sweep import Trial, finished, run_trial
+    from torchdoor.trials import Trial, finished, run_trial
 
     out = Path(plan["out"])
     grid = tuple((k, str(v)) for k, v in sorted(setting.items()))
@@ -142,7 +142,7 @@ def run_search(
     """Run the search; one row per sampled setting (sorted by score), also written to
     ``out/search.csv`` and ``out/search.md``. ``robot``: the arm (default: the LWR4)."""
     from torchdoor.sim.task import expand_tasks, load_task
-    from torchdoor.sweep import plan_trials, ray_session
+    from torchdoor.trials import plan_trials, ray_session
 
     arm = plan_trials(tasks[:1] if tasks else None, [0], [], list(fixed), robot=robot)[0]
 

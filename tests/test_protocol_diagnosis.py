@@ -1,4 +1,4 @@
-"""``benchmarks/slow_experiments.py``: the stages of a slow experiment, read from a record."""
+"""``benchmarks/protocol.py --diagnose``: the stages of a slow experiment, read from a record."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-from slow_experiments import slow_experiments, summary_row
+from protocol import diagnose, slow_experiments, summary_row
 
 
 def _record() -> dict:
@@ -57,3 +57,12 @@ def test_the_threshold_and_the_summary_row() -> None:
     row = summary_row("cabinet_door", slow_experiments(_record(), 0.45, 2, 0.1), 3)
     assert row == "| cabinet_door | 2/3 | 4.0 | 1.0 | 1/2 | 5.4 s |"
     assert summary_row("door", [], 3) == "| door | 0/3 | | | | |"
+
+
+def test_the_diagnosis_names_every_slow_experiment() -> None:
+    record = {**_record(), "task": "cabinet_door"}
+    text = diagnose([record], slow=2)
+    assert "| cabinet_door | 2/3 |" in text
+    assert (
+        "cabinet_door s7 e1: learned at 4" in text and "cabinet_door s7 e2: learned at None" in text
+    )
