@@ -44,6 +44,7 @@ import torch
 from torchdoor import monitor
 from torchdoor.config import ConfigError
 from torchdoor.learner import DEFAULT_CONFIG, Config
+from torchdoor.robots import DEFAULT_ROBOT
 from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
 from torchdoor.storage import load_tensors
 from torchdoor.trials import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
@@ -54,10 +55,12 @@ PAPER_DEFAULT = ("100 %", 6.0)
 __all__ = ["main", "markdown", "paper_figures", "task_rows"]
 
 
-def task_rows(summaries: dict[str, list[dict[str, Any]]], R: int) -> list[dict[str, Any]]:
-    """Per task, the statistics of all its experiments over all seeds."""
+def task_rows(
+    summaries: dict[tuple[str, str], list[dict[str, Any]]], R: int
+) -> list[dict[str, Any]]:
+    """Per (robot, task), the statistics of all its experiments over all seeds."""
     rows = []
-    for name, ss in summaries.items():
+    for (robot, name), ss in summaries.items():
         rtl = [r for s in ss for r in s["rollouts_to_learn"]]
         outcomes = [o for s in ss for o in s["outcomes"]]
         learned = [float(r) for r in rtl if r is not None]
@@ -67,6 +70,7 @@ def task_rows(summaries: dict[str, list[dict[str, Any]]], R: int) -> list[dict[s
         mlo, mhi = mean_interval(learned)
         rows.append(
             {
+                "robot": robot,
                 "task": name,
                 "seeds": [s["seed"] for s in ss],
                 "learned": k,
@@ -84,20 +88,22 @@ def task_rows(summaries: dict[str, list[dict[str, Any]]], R: int) -> list[dict[s
 
 
 def markdown(rows: list[dict[str, Any]], R: int) -> str:
-    head = ["task", "learned", "95 % CI", "roll-outs to learn (95 % CI)", "p90", "paper",
-            "never opened", "opened, not learned", "learned, lost", "faults", "time"]  # fmt: skip
+    head = ["robot", "task", "learned", "95 % CI", "roll-outs to learn (95 % CI)", "p90",
+            "paper", "never opened", "opened, not learned", "learned, lost", "faults",
+            "time"]  # fmt: skip
     cells = []
     for r in rows:
         lo, hi = r["learned_ci95"]
         m = r["mean_rollouts_to_learn"]
         ci = r["mean_ci95"]
-        rtl = "–" if m is None else f"{m:.1f}" + (f" ({ci[0]:.1f}–{ci[1]:.1f})" if ci else "")
+        rtl = "–" if m is None else f"{m:.2f}" + (f" ({ci[0]:.2f}–{ci[1]:.2f})" if ci else "")
         p90 = r["p90_rollouts_to_learn"]
         base = Path(r["task"]).stem
         paper = PAPER.get(base, PAPER_DEFAULT)
         miss = r["misses"]
         cells.append(
             [
+                r.get("robot", DEFAULT_ROBOT),
                 base,
                 f"{r['learned']}/{r['experiments']}",
                 f"{100 * lo:.0f}–{100 * hi:.0f} %",
@@ -112,9 +118,24 @@ def markdown(rows: list[dict[str, Any]], R: int) -> str:
     return markdown_table(head, cells)
 
 
-def learned_fraction_figure(summaries: dict[str, list[dict[str, Any]]], R: int, path: Path):
-    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+def learned_fraction_figure(
+    summaries: dict[tuple[str, str], list[dict[str, Any]]], R: int, path: Path
+) -> None:
+    robots = {robot for robot, _ in summaries}
+    fig, axes = plt.subplots(1, len(robots), figsize=(6.0 * len(robots), 3.6), squeeze=False,
+                             sharey=True)  # fmt: skip
     x = list(range(0, R + 1))
+    order = sorted(robots, key=lambda r: (r != DEFAULT_ROBOT, r))
+    for ax, robot in zip(axes[0], order, strict=True):
+        _learned_fraction(ax, {t: ss for (r, t), ss in summaries.items() if r == robot}, x, R)
+        ax.set_title(robot)
+    axes[0][0].set_ylabel("fraction of experiments learned")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _learned_fraction(ax: plt.Axes, summaries: dict[str, list[dict[str, Any]]], x, R) -> None:
     for name, ss in summaries.items():
         rtl = [r for s in ss for r in s["rollouts_to_learn"]]
         frac = [sum(r is not None and r <= i for r in rtl) / len(rtl) for i in x]
@@ -125,13 +146,9 @@ def learned_fraction_figure(summaries: dict[str, list[dict[str, Any]]], R: int, 
         ax.axvline(v, color="grey", ls=":", lw=1)
         ax.text(v + 0.1, 0.02, label, color="grey", fontsize=7, rotation=90)
     ax.set_xlabel("roll-outs")
-    ax.set_ylabel("fraction of experiments learned")
     ax.set_ylim(0, 1.02)
     ax.set_xlim(0, R)
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -146,7 +163,13 @@ def main(argv: list[str] | None = None) -> int:
         "--tasks", nargs="+", default=None, help="task names, YAML files or folders (default: all)"
     )
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
-    p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
+    p.add_argument(
+        "--robots",
+        "--robot",
+        nargs="+",
+        default=None,
+        help="the arms (configs/robots names or YAML files; default lwr4)",
+    )
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", type=Path, default=Path("reports"))
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
@@ -156,16 +179,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:
             raise ConfigError("experiments and rollouts must be >= 1, workers >= 0", source="args")
-        trials = plan_trials(
-            args.tasks,
-            args.seeds,
-            [],
-            args.overrides,
-            args.experiments,
-            args.rollouts,
-            None if args.config == DEFAULT_CONFIG else args.config,
-            robot=args.robot,
-        )
+        trials = [
+            t
+            for robot in args.robots or [None]
+            for t in plan_trials(
+                args.tasks,
+                args.seeds,
+                [],
+                args.overrides,
+                args.experiments,
+                args.rollouts,
+                None if args.config == DEFAULT_CONFIG else args.config,
+                robot=robot,
+            )
+        ]
         config = trials[0].load_config()
         args.out.mkdir(parents=True, exist_ok=True)
         t0 = time.monotonic()
@@ -183,15 +210,18 @@ def main(argv: list[str] | None = None) -> int:
     total = time.monotonic() - t0
     write_csv(results, [], args.out / "results.csv")
     (args.out / "results.md").write_text(aggregate(results, []))
-    summaries: dict[str, list[dict[str, Any]]] = {}
+    summaries: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in results:
         if r.status != "failed":
-            summaries.setdefault(r.trial.task_name, []).append(r.summary)
+            key = (r.summary.get("robot", DEFAULT_ROBOT), r.trial.task_name)
+            summaries.setdefault(key, []).append(r.summary)
     rows = task_rows(summaries, args.rollouts)
     overrides = " + " + " ".join(args.overrides) if args.overrides else ""
-    arm = trials[0].load_robot()
+    arms = "; ".join(
+        f"{a.name}: {a.description}" for a in dict.fromkeys(t.load_robot() for t in trials)
+    )
     text = (
-        f"Protocol ({arm.name}: {arm.description}): "
+        f"Protocol ({arms}): "
         f"{args.experiments} experiments x {args.rollouts} roll-outs per task and "
         f"seed, seeds {args.seeds}, {args.workers} worker processes, greedy evaluation after "
         f"every {config.learner.greedy_every} roll-out(s); one set of learner settings "
@@ -202,7 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "paper_table.json").write_text(json.dumps(rows, indent=2) + "\n")
     if summaries:
         learned_fraction_figure(summaries, args.rollouts, args.out / "fig_learned_fraction.png")
-        first = [r for r in results if r.status != "failed" and r.trial.seed == args.seeds[0]]
+        first = [r for r in results if r.status != "failed" and r.trial.seed == args.seeds[0]
+                 and r.trial.robot == trials[0].robot]  # fmt: skip
         paper_figures(first, config, args.out)
     print(text)
     failed = [r for r in results if r.status == "failed"]
