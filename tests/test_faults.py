@@ -1,9 +1,9 @@
 """Simulator faults during learning: non-finite states, hung workers, and how they are reported.
 
 * A world whose state goes non-finite mid roll-out (NaN written into the arm's joint state
-  through PyBullet, from a patched ``World.step_torque`` in this process) ends that roll-out
-  with ``FAULT_NONFINITE``; it is costed above every possible success, the other experiments are
-  untouched, and learning goes on with finite weights.
+  through PyBullet, from a patched inner loop in this process, on both of its paths) ends that
+  roll-out with ``FAULT_NONFINITE``; it is costed above every possible success, the other
+  experiments are untouched, and learning goes on with finite weights.
 * A worker stopped with SIGSTOP during a roll-out is detected by the simulator's timeout,
   restarted, and its share is rerun: the result equals the unfaulted one bit for bit.
 * ``torchdoor.learn.run`` logs every fault as a warning (``monitor.fault_messages``).
@@ -30,6 +30,8 @@ from interrupting import interrupt_simulator_at
 from torchdoor import monitor
 from torchdoor.learn import run
 from torchdoor.learner import Config, Learner, LearnerConfig
+from torchdoor.sim import stepplugin
+from torchdoor.sim import world as world_module
 from torchdoor.sim.batched import BatchedSimulator, SimSetup
 from torchdoor.sim.rollout import (
     FAULT_GRASP,
@@ -42,16 +44,17 @@ from torchdoor.sim.rollout import (
     fault_codes,
 )
 from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import World
+from torchdoor.sim.world import PhysicsSettings, World
 
 E = 2
 
 
-def _config(rollouts: int = 3) -> Config:
-    """1 s roll-outs (T = 10 learning samples)."""
+def _config(rollouts: int = 3, inner_loop: str = "auto") -> Config:
+    """1 s roll-outs (T = 10 learning samples), the inner loop on the given path."""
     return Config(
         learner=LearnerConfig(rollouts=rollouts, sigma2=50.0),
         rollout=RolloutConfig(episode_length=1.0),
+        physics=PhysicsSettings(inner_loop=inner_loop),
     )
 
 
@@ -71,39 +74,46 @@ def task() -> TaskSpec:
 
 
 class NanInjector:
-    """Patch for ``World.step_torque`` (one physics step of one world): after ``after_s`` of a
-    roll-out (mid outer step, so that PyBullet steps on with the NaN), writes NaN joint
-    positions and velocities into the first world stepped (world 0 with ``n_workers=0``), for
-    the next ``budget`` roll-outs of it."""
+    """Patch for the inner loop (both paths: :mod:`torchdoor.sim.world`'s Python loop and the
+    step plugin's): after ``after_s`` of a roll-out, writes NaN joint positions and velocities
+    into the first world stepped (world 0 with ``n_workers=0``) at the end of an outer step, so
+    that PyBullet steps on with the NaN, for the next ``budget`` roll-outs of it."""
 
-    def __init__(self, budget: int, after_s: float = 0.21) -> None:
-        self.budget, self.after_s = budget, after_s
+    def __init__(self, budget: int, inner_loop: str, after_s: float = 0.21) -> None:
+        self.budget, self.after_s, self.inner_loop = budget, after_s, inner_loop
         self.target: World | None = None
         self.injected = 0
-        self._armed_at: float | None = None
-        self.original = World.step_torque
 
-    def __call__(self, world: World, *args, **kwargs):
-        out = self.original(world, *args, **kwargs)
-        if self.target is None:
-            self.target = world
-        if world is self.target and self.budget > 0 and world.time >= self.after_s:
-            r = world.robot
-            for j in r.joints:
-                pb.resetJointState(r.body, j, math.nan, math.nan, physicsClientId=world.client)
-            self.budget -= 1
-            self.injected += 1
-        return out
+    def wrap(self, stepper):
+        def stepped(worlds, *args, **kwargs):
+            out = stepper(worlds, *args, **kwargs)
+            if self.target is None and worlds:
+                self.target = worlds[0]
+            for world in worlds:
+                if world is self.target and self.budget > 0 and world.time >= self.after_s:
+                    r = world.robot
+                    for j in r.joints:
+                        pb.resetJointState(
+                            r.body, j, math.nan, math.nan, physicsClientId=world.client
+                        )
+                    self.budget -= 1
+                    self.injected += 1
+            return out
+
+        return stepped
+
+
+@pytest.fixture(params=["plugin", "python"] if stepplugin.plugin_path() else ["python"])
+def inner_loop(request: pytest.FixtureRequest) -> str:
+    """The inner loop's path: the step plugin's where it is built, and the Python loop."""
+    return request.param
 
 
 @pytest.fixture
-def nan_world(monkeypatch: pytest.MonkeyPatch) -> Iterator[NanInjector]:
-    inj = NanInjector(budget=1)
-
-    def step_torque(self: World, *args, **kwargs):  # a function, so that it binds as a method
-        return inj(self, *args, **kwargs)
-
-    monkeypatch.setattr(World, "step_torque", step_torque)
+def nan_world(monkeypatch: pytest.MonkeyPatch, inner_loop: str) -> Iterator[NanInjector]:
+    inj = NanInjector(budget=1, inner_loop=inner_loop)
+    for name in ("_step_worlds_in_python", "_step_worlds_in_pybullet"):
+        monkeypatch.setattr(world_module, name, inj.wrap(getattr(world_module, name)))
     yield inj
 
 
@@ -113,7 +123,7 @@ def nan_world(monkeypatch: pytest.MonkeyPatch) -> Iterator[NanInjector]:
 def test_nonfinite_state_is_a_costed_failure_and_learning_goes_on(
     task: TaskSpec, nan_world: NanInjector
 ) -> None:
-    cfg = _config()
+    cfg = _config(inner_loop=nan_world.inner_loop)
     learner = Learner(cfg, task.target, E, seed=0)
     clean = Learner(cfg, task.target, E, seed=0)
     with BatchedSimulator(_setup(task, cfg), E, n_workers=0) as sim:
@@ -207,7 +217,16 @@ def test_run_logs_the_fault(
     task: TaskSpec, nan_world: NanInjector, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     with caplog.at_level(logging.WARNING, logger="torchdoor"):
-        res = run(task, _config(2), E, 0, 0, tmp_path, progress=False, tensorboard=False)
+        res = run(
+            task,
+            _config(2, inner_loop=nan_world.inner_loop),
+            E,
+            0,
+            0,
+            tmp_path,
+            progress=False,
+            tensorboard=False,
+        )
     assert nan_world.injected == 1
     warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
     assert warnings and all(r.name == "torchdoor" for r in warnings)
@@ -285,17 +304,43 @@ def test_resume_after_a_faulted_rollout_is_exact(
     """Roll-out 1 faults (a NaN state in world 0); the run is cut at simulator call ``cut_at``
     (the 2nd or 3rd cycle) and resumed: the summary and weights equal the uninterrupted run's,
     so a world that faulted carries nothing of it into later roll-outs."""
-    straight = run(task, _config(4), E, 0, 0, tmp_path / "a", progress=False, tensorboard=False)
+    straight = run(
+        task,
+        _config(4, inner_loop=nan_world.inner_loop),
+        E,
+        0,
+        0,
+        tmp_path / "a",
+        progress=False,
+        tensorboard=False,
+    )
     assert nan_world.injected == 1 and straight.summary["exploration_faults"] >= 1
     nan_world.budget, nan_world.target = 1, None
     original = BatchedSimulator.run
     interrupt_simulator_at(monkeypatch, cut_at)
     with pytest.raises(KeyboardInterrupt):
-        run(task, _config(4), E, 0, 0, tmp_path / "b", progress=False, tensorboard=False)
+        run(
+            task,
+            _config(4, inner_loop=nan_world.inner_loop),
+            E,
+            0,
+            0,
+            tmp_path / "b",
+            progress=False,
+            tensorboard=False,
+        )
     monkeypatch.setattr(BatchedSimulator, "run", original)
     assert nan_world.injected == 2  # the cut run faulted the same way before its cut
     resumed = run(
-        task, _config(4), E, 0, 0, tmp_path / "b", resume=True, progress=False, tensorboard=False
+        task,
+        _config(4, inner_loop=nan_world.inner_loop),
+        E,
+        0,
+        0,
+        tmp_path / "b",
+        resume=True,
+        progress=False,
+        tensorboard=False,
     )
     a, b = dict(straight.summary), dict(resumed.summary)
     a.pop("wall_time_s"), b.pop("wall_time_s")
