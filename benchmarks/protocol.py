@@ -12,7 +12,10 @@ record per (task, seed) in ``--out`` (a rerun skips finished ones), and prints p
 * misses by kind: ``never opened`` (no roll-out, exploring or greedy, reached the target),
   ``opened, not learned`` (exploration succeeded, greedy never did), ``learned, lost`` (greedy
   succeeded at some point but not to the end);
-* wall time per (task, seed).
+* wall time per (task, seed);
+* how hard the learned policies push: median and 90th percentile over experiments of the final
+  greedy roll-out's peak and RMS force, force against the motion, force rate (smoothness) and
+  peak torque (:mod:`torchdoor.effort`).
 
 Each record also keeps, per roll-out and experiment, the exploring roll-out's success, final
 opening and time to the target, and the greedy roll-out's success and final opening: what the
@@ -112,6 +115,8 @@ def run_one(
             for r in h
         ],
         "explore_faults": int(sum(int((r.fault != 0).sum()) for r in h)),
+        # each experiment's final greedy roll-out: peak / RMS force, ... (torchdoor.effort)
+        "final_greedy_effort": res.summary["final_greedy_effort"],
         "wall_time_s": time.monotonic() - t0,
     }
     path.write_text(json.dumps(record))
@@ -260,6 +265,32 @@ def table(records: list[dict[str, Any]], R: int) -> str:
     return "\n".join(lines)
 
 
+def effort_table(records: list[dict[str, Any]]) -> str:
+    """Per task: median and 90th percentile over experiments of the final greedy roll-out's
+    wrench figures (:mod:`torchdoor.effort`). Records without them are skipped."""
+    from torchdoor.effort import UNITS
+    from torchdoor.stats import percentile
+
+    names = ("peak_force", "rms_force", "against_motion", "force_rate", "peak_torque",
+             "commanded_peak_force")  # fmt: skip
+    by_task: dict[str, list[dict[str, float]]] = {}
+    for r in records:
+        eff = r.get("final_greedy_effort") or {}
+        if eff:
+            n = len(next(iter(eff.values())))
+            rows = by_task.setdefault(r["task"], [])
+            rows += [{k: eff[k][e] for k in names} for e in range(n)]
+    head = " | ".join(f"{k} ({UNITS[k]}) median / p90" for k in names)
+    lines = [f"| task | {head} |", "|---" * (len(names) + 1) + "|"]
+    for task, rows in by_task.items():
+        cells = []
+        for k in names:
+            v = [row[k] for row in rows]
+            cells.append(f"{statistics.median(v):.1f} / {percentile(v, 0.9):.1f}")
+        lines.append(f"| {task} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument(
@@ -305,6 +336,8 @@ def main() -> None:
         f"{args.rollouts}, settings {args.set}\n"
     )
     print(table(records, args.rollouts))
+    print("\nfinal greedy roll-outs' wrench figures over experiments (torchdoor.effort)\n")
+    print(effort_table(records))
     if args.diagnose is not None:
         print("\n" + diagnose(records, args.diagnose))
     print(f"\ntotal wall time {time.monotonic() - t0:.0f} s")

@@ -25,6 +25,8 @@ learner:
   elitist: true         # an update replaces a policy that works only if it works too
   greedy_elite: true    # a failed greedy roll-out is followed by the best successful stored one, replayed greedily
   elite_clock: true     # ...and that replay follows the stored roll-out's phase in time, not at the replay's distance (false = before)
+  refine_with_controller: true  # once a policy works, keep exploring with the controller (false: the policy and its noise alone)
+  refine_accept: works  # what replaces a working policy: one that works too ("cheaper": that works at no higher cost)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README
@@ -70,3 +72,4 @@ costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target
   control_weight: 0.001 # R of (13) on the policy share of the wrench, per N^2 s
+  force_weight: 0.0     # R_F per N^2 s: an opening's applied force, once its experiment has a working policy (0 = off)

@@ -32,4 +32,5 @@ def synthetic_result(success: torch.Tensor, T: int, wrench: torch.Tensor | None 
         final_opening=torch.where(success, 0.3, 0.0),
         fault=torch.zeros(E, dtype=torch.long),
         max_grasp_error=torch.zeros(E),
+        grip_wrench=torch.zeros(E, T, 6) if wrench is None else wrench.clone(),
     )

@@ -673,5 +673,3 @@ def test_gradcheck_joint_torque(kin64: ArmKinematics) -> None:
     w = torch.randn(3, 6, generator=g, dtype=F64, requires_grad=True)
     tau_n = torch.randn(3, 7, generator=g, dtype=F64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda a, b, c: joint_torque(a, b, c, 1e-2), (J, w, tau_n))
-
-

@@ -197,14 +197,45 @@ def test_a_stopped_motion_holds_the_proportional_push_not_the_integral() -> None
     torch.testing.assert_close(wrench[0, :3], torch.tensor([-1.0, 2.0, 1.0]))  # -6 + 5 held
 
 
+def test_a_refining_world_explores_with_its_policy_alone() -> None:
+    """RolloutPlan.policy_only (an experiment refining a working policy,
+    learner.refine_with_controller=false): that world's exploring wrench is its learned profile
+    and noise, no controller, no yield, no hold; a world beside it is unchanged."""
+    import dataclasses
+
+    from torchdoor.agent import Agent
+
+    agent, obs = _agent_and_obs(True)
+    two = {k: v.expand(2, *v.shape[1:]).clone() for k, v in obs.items()}
+    plan = agent.plan
+    plan2 = dataclasses.replace(
+        plan,
+        **{
+            f: getattr(plan, f).expand(2, *getattr(plan, f).shape[1:]).clone()
+            for f in plan.TENSOR_FIELDS
+        },
+        policy_only=torch.tensor([True, False]),
+    )
+    both = Agent(plan2, agent.cfg, 6.0, 0.1, max_force=40.0, max_torque=5.0)
+    wrench, _, used = both.act(0.0, two, 0.05)
+    torch.testing.assert_close(wrench[0, :3], torch.tensor([-6.0, 2.0, 1.0]))
+    torch.testing.assert_close(both.policy_wrench[0, :3], torch.tensor([-6.0, 2.0, 1.0]))
+    assert used.tolist() == [False, True]
+    alone, _, _ = agent.act(0.0, obs, 0.05)  # the neighbour: as without policy_only
+    assert torch.equal(wrench[1], alone[0])
+    assert torch.equal(both.policy_wrench[1], agent.policy_wrench[0])
+
+
 def test_plan_tensor_fields_are_every_tensor_field() -> None:
     """RolloutPlan.select and the learner's per-world choice copy TENSOR_FIELDS: all of them
-    (``clock``, None unless set, they copy on their own: its tests are the elite-clock ones)."""
+    (``clock`` and ``policy_only``, None unless set, copy on their own: their tests are the
+    elite-clock and refinement ones)."""
     import dataclasses
 
     from torchdoor.agent import RolloutPlan
 
-    names = {f.name for f in dataclasses.fields(RolloutPlan)} - {"greedy", "rollout_index", "clock"}
+    optional = {"greedy", "rollout_index", "clock", "policy_only"}
+    names = {f.name for f in dataclasses.fields(RolloutPlan)} - optional
     assert set(RolloutPlan.TENSOR_FIELDS) == names
 
 

@@ -17,6 +17,7 @@ PYBULLET_FREE = [
     "torchdoor.phase",
     "torchdoor.pi2",
     "torchdoor.costs",
+    "torchdoor.effort",
     "torchdoor.kinematics",
     "torchdoor.controller",
     "torchdoor.config",
@@ -74,8 +75,8 @@ def test_library_modules_do_not_import_command_line_modules() -> None:
 
 # each library module's layer and the layers it may import from (applications may import any)
 BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats"}
-MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "kinematics",
-                                    "controller")}  # fmt: skip
+MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "effort",
+                                    "kinematics", "controller")}  # fmt: skip
 INTERFACE = {"torchdoor.interface", "torchdoor.robots"}  # what crosses: plans, results, arms
 LEARNER = {"torchdoor.agent", "torchdoor.learner"}
 MAY_IMPORT = {

@@ -36,10 +36,26 @@ def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Pat
     assert "| door |" in (out / "results.md").read_text()
     for fig in ("fig2_terminal_cost.png", "fig4_force_profiles.png"):
         assert (out / fig).stat().st_size > 1000
-    # a second call with the same protocol reuses both trials (no summary is rewritten)
+    # the force columns: the final greedy roll-outs' figures, one value per experiment
+    assert "peak force (N)" in table
+    # the median of both experiments' peak grip force (two values: their mean), from the trials
+    peaks = [json.loads((t / "summary.json").read_text())["peak_force"][0] for t in trials]
+    effort = row["final_greedy_effort"]
+    assert effort["peak_force"]["median"] == pytest.approx(sum(peaks) / 2)
+    assert 0.0 < effort["peak_force"]["median"] <= effort["peak_force"]["p90"] <= max(peaks)
+    # the commanded wrench is capped at f_max = 40 N (the grip's force is not: the arm's own
+    # inertia and damping act there too)
+    assert effort["commanded_peak_force"]["p90"] <= 40.0 + 1e-3
+    # a second call with the same protocol reuses both trials (no summary is rewritten), and
+    # writes the page: command, commit, the table, the figure beside it
     stamp = (trials[0] / "summary.json").stat().st_mtime_ns
-    assert main([*args, "--workers", "0", "--out", str(out)]) == 0
+    page = tmp_path / "docs" / "results.md"
+    assert main([*args, "--workers", "0", "--out", str(out), "--page", str(page)]) == 0
     assert (trials[0] / "summary.json").stat().st_mtime_ns == stamp
+    text = page.read_text()
+    assert "python -m torchdoor.report --tasks door --seeds 0 1" in text and "| door | " in text
+    assert "](fig_learned_fraction.png)" in text
+    assert (page.parent / "fig_learned_fraction.png").stat().st_size > 1000
     # another protocol (2 roll-outs) makes other trials, beside the first two
     assert main([*args[:-1], "2", "--workers", "0", "--out", str(out)]) == 0
     assert len(list((out / "trials").iterdir())) == 4

@@ -249,6 +249,7 @@ class Agent:
         if self.plan.greedy or not self.cfg.explore_with_controller:  # the policy alone
             self.policy_wrench = self._capped(wrench)
             return self.policy_wrench, s_a, torch.zeros(K, dtype=torch.bool)
+        alone = None if self.plan.policy_only is None else self._capped(wrench)
         use_ctrl = obs["moving"]
         moving = use_ctrl.unsqueeze(-1)
         if self.cfg.yield_to_motion:
@@ -279,4 +280,11 @@ class Agent:
             wrench = wrench + torch.where(moving, ctrl, self.held)
         else:
             wrench = torch.where(moving, ctrl, wrench + self.held)
-        return self._capped(wrench), s_a, use_ctrl
+        out = self._capped(wrench)
+        if alone is not None:  # worlds that explore with the policy and its noise alone
+            po = self.plan.policy_only
+            assert po is not None
+            out = torch.where(po.unsqueeze(-1), alone, out)
+            self.policy_wrench = torch.where(po.unsqueeze(-1), alone, self.policy_wrench)
+            use_ctrl = use_ctrl & ~po
+        return out, s_a, use_ctrl

@@ -12,7 +12,18 @@ Terminal cost:
 
 and a faulty roll-out's intermediate costs are those of a tool that never moved.
 
-where u is the policy's share of the applied wrench (learned profile plus exploration noise,
+and, once an experiment has a policy that opens the mechanism on its own (its refinement), each
+of its openings also pays for the force it applied at the grip (gentleness), and each
+of its failures pays the largest such cost, so that every failure still costs more than every
+opening:
+
+    f(k) = 1/2 R_F |F(k)|^2 * learn_dt                     (R_F = ``force_weight``)
+    c_t += 1/2 R_F F_max^2 * T                             (a refining experiment's failure)
+
+over the opening's recorded samples (:func:`opening_force_costs`, :func:`refining_failure_offset`).
+An experiment still searching is costed exactly as without them.
+
+Here u is the policy's share of the applied wrench (learned profile plus exploration noise,
 without what the controller adds: the control cost of (13) on the policy, as in PI², where it
 penalises the parameters and not the environment's feedback), R = ``control_weight`` I, and
 ``C_fail = T + (w_v v_d + R u_max^2 / 2) T``. The paper's ``10 (phi_d - phi)`` puts some
@@ -46,16 +57,20 @@ class CostConfig:
         control_weight: R of the control cost in (13), per N^2 s. Among roll-outs that move
             nothing it prefers the smaller forces, so the policy does not drift into pushing
             ever harder against a stop.
+        force_weight: R_F of the force cost of an opening in an experiment's refinement, per
+            N^2 s (:func:`opening_force_costs`); 0 = off (the paper's costs).
     """
 
     speed_weight: float = 10.0
     fail_weight: float = 10.0
     control_weight: float = 0.001
+    force_weight: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.speed_weight >= 0, "speed_weight", "must be >= 0")
         require(self.fail_weight > 0, "fail_weight", "must be > 0")
         require(self.control_weight >= 0, "control_weight", "must be >= 0")
+        require(self.force_weight >= 0, "force_weight", "must be >= 0")
 
     def step_rate(self, speed: T, wrench_sq: T, v_d: float) -> T:
         """The intermediate cost per second, ``w_v |v_d - |p_dot|| + R |u|^2 / 2``.
@@ -117,3 +132,35 @@ def rollout_costs(
     fail = torch.where(fault != 0, torch.full_like(fail, cfg.failure_cost(0.0, c_fail)), fail)
     terminal = torch.where(success, time_to_open.to(fail.dtype), fail)
     return step, terminal
+
+
+def opening_force_costs(
+    applied: Tensor,
+    success: Tensor,
+    length: Tensor,
+    learn_dt: float,
+    cfg: CostConfig,
+    max_wrench: float,
+) -> Tensor:
+    """The force cost ``1/2 R_F |F|^2 learn_dt`` per learning sample of each opening.
+
+    Args:
+        applied: the wrench per learning sample (E, T, 6) N and N m (the force is its first
+            three entries); the learner passes what reached the mechanism through the grasp.
+        success: (E,) bool; a failure pays nothing.
+        length: (E,) samples each roll-out recorded; the padding after an opening pays nothing.
+        learn_dt: s per sample. max_wrench: the cap of |F| (N).
+
+    Returns:
+        (E, T) costs, 0 where not an opening's recorded sample.
+    """
+    f_sq = applied[..., :3].pow(2).sum(-1).clamp(max=max_wrench**2)
+    steps = torch.arange(f_sq.shape[-1], device=f_sq.device)
+    priced = success.unsqueeze(-1) & (steps < length.unsqueeze(-1))
+    return torch.where(priced, 0.5 * cfg.force_weight * f_sq * learn_dt, 0.0)
+
+
+def refining_failure_offset(cfg: CostConfig, episode_length: float, max_wrench: float) -> float:
+    """What a refining experiment's failure pays on top of ``C_fail``: the force cost of the
+    largest force held for a whole episode, ``1/2 R_F F_max^2 T``, the most an opening can pay."""
+    return 0.5 * cfg.force_weight * max_wrench**2 * episode_length

@@ -50,6 +50,9 @@ class RolloutPlan:
         clock: (K,) bool or None: worlds whose travelled distance nu advances by
             ``time_speed`` alone, whatever the tool does, so that the phase follows the tables
             in time (the elite replay on its own clock, ``LearnerConfig.elite_clock``).
+        policy_only: (K,) bool or None: exploring worlds that run the policy and its noise
+            alone, without the controller (an experiment refining a policy that already works,
+            ``LearnerConfig.refine_with_controller``); ignored in a greedy plan.
     """
 
     weights: Tensor
@@ -61,6 +64,7 @@ class RolloutPlan:
     valid: Tensor
     greedy: bool = False
     clock: Tensor | None = None
+    policy_only: Tensor | None = None
 
     @property
     def n_worlds(self) -> int:
@@ -74,7 +78,8 @@ class RolloutPlan:
         """The plan for a subset of the worlds (e.g. one worker's share)."""
         tensors = {f: getattr(self, f)[idx] for f in self.TENSOR_FIELDS}
         clock = None if self.clock is None else self.clock[idx]
-        return RolloutPlan(**tensors, greedy=self.greedy, clock=clock)
+        alone = None if self.policy_only is None else self.policy_only[idx]
+        return RolloutPlan(**tensors, greedy=self.greedy, clock=clock, policy_only=alone)
 
 
 @dataclass(frozen=True)
@@ -165,6 +170,9 @@ class RolloutResult:
 
     Per-sample tensors are (K, T, ...); entries past ``length`` repeat the last recorded value
     (the paper's padding of prematurely finished roll-outs). Units: N, N m, m, m/s, rad, rad/s.
+    ``wrench`` is what the controller commands at the tool (its joint torques J^T [F; M], part of
+    which the arm's own joint damping absorbs); ``grip_wrench`` is what reaches the mechanism: the
+    grasp constraint's force and torque, base frame, sampled at the end of each outer step.
     """
 
     wrench: Tensor  # (K, T, 6) mean applied [F; M] over each learning interval
@@ -186,6 +194,7 @@ class RolloutResult:
     final_opening: Tensor  # (K,)
     fault: Tensor  # (K,) long fault code (FAULT_*)
     max_grasp_error: Tensor  # (K,) m
+    grip_wrench: Tensor  # (K, T, 6) mean [F; M] the arm exerted on the mechanism at the grip
 
     @staticmethod
     def concat(parts: list[RolloutResult]) -> RolloutResult:

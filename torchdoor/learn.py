@@ -29,6 +29,7 @@ import torch
 import yaml
 
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
+from torchdoor.effort import FIGURES, UNITS
 from torchdoor.learner import (
     DEFAULT_CONFIG,
     Config,
@@ -76,6 +77,7 @@ def summarize(
     learned = [r for r in rtl if r is not None]
     t = torch.tensor(learned, dtype=torch.float64) if learned else torch.zeros(0)
     greedy_idx, greedy = learner.greedy_success_matrix()
+    effort = final_greedy_effort(learner)
     explore = (
         torch.stack([h.success for h in learner.history])
         if learner.history
@@ -109,8 +111,23 @@ def summarize(
             for h in learner.history
             if h.greedy is not None
         ],
+        # how hard the learned policies push: the final greedy roll-out of each experiment
+        "peak_force": effort.get("peak_force", []),
+        "rms_force": effort.get("rms_force", []),
+        "final_greedy_effort": effort,
+        "effort_units": dict(UNITS),
         "wall_time_s": round(wall_time, 3),
     }
+
+
+def final_greedy_effort(learner: Learner) -> dict[str, list[float]]:
+    """The wrench figures (:mod:`torchdoor.effort`) of each experiment's last greedy roll-out:
+    name -> E values (N, N m, N/s), or {} before any greedy evaluation."""
+    last = next((h.greedy for h in reversed(learner.history) if h.greedy is not None), None)
+    if last is None or "peak_force" not in last:
+        return {}
+    names = [*FIGURES, "commanded_peak_force"]
+    return {name: [round(float(v), 4) for v in last[name]] for name in names if name in last}
 
 
 def save_policy(

@@ -22,7 +22,13 @@ from torch import Tensor
 from torchdoor.agent import PolicyConfig
 from torchdoor.config import ConfigError, apply_overrides, from_mapping, load_yaml, require
 from torchdoor.controller import ControllerConfig
-from torchdoor.costs import CostConfig, rollout_costs
+from torchdoor.costs import (
+    CostConfig,
+    opening_force_costs,
+    refining_failure_offset,
+    rollout_costs,
+)
+from torchdoor.effort import wrench_figures
 from torchdoor.interface import (
     FAULT_NONE,
     PhysicsSettings,
@@ -126,6 +132,17 @@ class LearnerConfig:
             the mechanism. Only where the elite replay runs (``greedy_elite``); an adopted
             elite keeps its clock as the policy. ``False`` = the replay at its own distance
             (the release before).
+        refine_with_controller: once an experiment has a policy that works (its greedy
+            roll-out succeeded), its exploration still runs with the controller. ``False``:
+            it explores with the policy and its noise alone (:class:`RolloutPlan`
+            ``policy_only``), plain PI² around the working policy: the controller's pushes
+            toward ``v_d`` are no longer encoded into it, so the profile does not keep growing
+            after it works, and the costs (``costs.force_weight``) decide how hard it pushes.
+            Experiments still searching are untouched.
+        refine_accept: with ``elitist``, what replaces a working policy: ``works`` — any
+            updated policy whose greedy roll-out succeeds; ``cheaper`` — one whose greedy
+            roll-out succeeds at no higher cost (the costs with ``costs.force_weight``), so a
+            refinement never trades a gentle opening for a faster, harder one.
     """
 
     rollouts: int = 20
@@ -150,6 +167,8 @@ class LearnerConfig:
     elitist: bool = True
     greedy_elite: bool = True
     elite_clock: bool = True
+    refine_with_controller: bool = True
+    refine_accept: Literal["works", "cheaper"] = "works"
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -199,6 +218,9 @@ class CycleRecord:
     fault: Tensor
     controller_fraction: Tensor
     greedy: dict[str, Tensor] | None = None
+    effort: dict[str, Tensor] | None = None
+    """The exploration roll-out's wrench figures (:func:`torchdoor.effort.wrench_figures`,
+    (E,) each); the greedy roll-out's are in ``greedy`` under the same names."""
 
 
 class Learner:
@@ -238,7 +260,12 @@ class Learner:
             self.D,
             self.M,
             self.T,
-            extras={"distance": (self.T,), "phase": (self.T,)},
+            extras={
+                "distance": (self.T,),
+                "phase": (self.T,),
+                # the force cost each stored opening pays once its experiment refines
+                **({"force_cost": (self.T,)} if config.costs.force_weight > 0 else {}),
+            },
         )
         self.noise = NoiseSchedule(max(config.learner.sigma2, 1e-12), config.learner.decay)
         self.pi2 = PI2(
@@ -298,8 +325,11 @@ class Learner:
                 ratio = math.sqrt(self.cfg.learner.sigma2_torque / self.cfg.learner.sigma2)
                 wn[:, 3:] *= ratio
                 tn[:, 3:] *= ratio
+        alone = None
+        if not greedy and not self.cfg.learner.refine_with_controller:
+            alone = self.has_incumbent.clone()  # a policy that works refines on its own
         return dataclasses.replace(
-            self._greedy_plan(), time_noise=tn, weight_noise=wn, greedy=greedy
+            self._greedy_plan(), time_noise=tn, weight_noise=wn, greedy=greedy, policy_only=alone
         )
 
     def _greedy_plan(self) -> RolloutPlan:
@@ -339,7 +369,59 @@ class Learner:
 
     # ------------------------------------------------------------------ costs
     def costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
-        """Step costs (E, T) and terminal costs (E,) of a result."""
+        """Step costs (E, T) and terminal costs (E,) of a result: (13) and the terminal cost,
+        plus, for experiments that refine a working policy (``has_incumbent``), the force cost
+        of an opening and the refining offset of a failure (``costs.force_weight``)."""
+        step, terminal = self._base_costs(r)
+        if self.cfg.costs.force_weight > 0:
+            refining = self.has_incumbent
+            step = step + torch.where(refining.unsqueeze(-1), self.force_costs(r), 0.0)
+            failed = ~(r.success & (r.fault == FAULT_NONE))
+            terminal = terminal + torch.where(refining & failed, self._refining_offset(), 0.0)
+        return step, terminal
+
+    def _refining_offset(self) -> float:
+        cc = self.cfg.controller
+        return refining_failure_offset(
+            self.cfg.costs, self.cfg.rollout.episode_length, math.hypot(cc.max_force, cc.max_torque)
+        )
+
+    def force_costs(self, r: RolloutResult) -> Tensor:
+        """The force cost (E, T) of each opening of a result
+        (:func:`torchdoor.costs.opening_force_costs`)."""
+        cc = self.cfg.controller
+        return opening_force_costs(
+            r.grip_wrench,
+            r.success & (r.fault == FAULT_NONE),
+            r.length,
+            self.cfg.rollout.learn_dt,
+            self.cfg.costs,
+            math.hypot(cc.max_force, cc.max_torque),
+        )
+
+    def failure_offset(self) -> float:
+        """C_fail (:meth:`CostConfig.failure_offset`): every failure costs more."""
+        return self.cfg.costs.failure_offset(
+            self.cfg.rollout.episode_length,
+            self.cfg.controller.v_d,
+            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
+        )
+
+    def _reprice(self, rows: Tensor) -> None:
+        """Experiments ``rows`` (E,) bool start refining: their stored openings now pay their
+        force cost and their stored failures the refining offset, so that the sampler's old and
+        new entries are costed alike."""
+        s = self.sampler
+        fresh = rows.view(-1, 1) & s.valid  # (E, L)
+        step = s.step_costs + s.extras["force_cost"]
+        s.step_costs.copy_(torch.where(fresh.unsqueeze(-1), step, s.step_costs))
+        failed = s.terminal_cost >= self.failure_offset()
+        terminal = s.terminal_cost + torch.where(failed, self._refining_offset(), 0.0)
+        s.terminal_cost.copy_(torch.where(fresh, terminal, s.terminal_cost))
+        total = s.terminal_cost + s.step_costs.sum(-1)
+        s.total_cost.copy_(torch.where(fresh, total, s.total_cost))
+
+    def _base_costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
         rc = self.cfg.rollout
         cc = self.cfg.controller
         return rollout_costs(
@@ -356,6 +438,16 @@ class Learner:
             self.cfg.costs,
             math.hypot(cc.max_force, cc.max_torque),
         )
+
+    def effort(self, r: RolloutResult) -> dict[str, Tensor]:
+        """The wrench figures of a result (:mod:`torchdoor.effort`), (E,) each: of the wrench
+        that reached the mechanism (``grip_wrench``), and the peak of the commanded one."""
+        dt = self.cfg.rollout.learn_dt
+        out = wrench_figures(r.grip_wrench, r.tool_pos, r.length, dt)
+        out["commanded_peak_force"] = wrench_figures(r.wrench, r.tool_pos, r.length, dt)[
+            "peak_force"
+        ]
+        return out
 
     def encode(self, r: RolloutResult, plan: RolloutPlan) -> Tensor:
         """RBF weights (E, D, M) of the wrench applied in an exploration roll-out (19)."""
@@ -377,12 +469,7 @@ class Learner:
     def _stored_successes(self) -> Tensor:
         """Which sampler entries (E, L) hold a roll-out that opened the mechanism: a terminal
         cost below the failure offset of :meth:`CostConfig.failure_offset`."""
-        c_fail = self.cfg.costs.failure_offset(
-            self.cfg.rollout.episode_length,
-            self.cfg.controller.v_d,
-            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
-        )
-        return self.sampler.valid & (self.sampler.terminal_cost < c_fail)
+        return self.sampler.valid & (self.sampler.terminal_cost < self.failure_offset())
 
     def _elite_fallback(
         self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
@@ -421,7 +508,11 @@ class Learner:
             torch.nan_to_num(w_applied),
             torch.nan_to_num(step, nan=1e6),
             torch.where(ok, terminal, torch.full_like(terminal, float("inf"))),
-            extras={"distance": r.distance, "phase": self._phase_table(r)},
+            extras={
+                "distance": r.distance,
+                "phase": self._phase_table(r),
+                **({"force_cost": self.force_costs(r)} if self.cfg.costs.force_weight > 0 else {}),
+            },
         )
         new = self.pi2.update(self.sampler, self.features)
         found = self._stored_successes().any(-1)
@@ -446,6 +537,7 @@ class Learner:
             time_to_open=r.time_to_open.clone(),
             fault=r.fault.clone(),
             controller_fraction=r.controller.mean(-1),
+            effort=self.effort(r),
         )
         self.rollout_index += 1
         self.history.append(rec)
@@ -471,6 +563,7 @@ class Learner:
                 "opening": g.final_opening,
                 "time_to_open": g.time_to_open,
                 "fault": g.fault,
+                **self.effort(g),
             }
         return rec
 
@@ -504,11 +597,20 @@ class Learner:
             # resumed from a checkpoint that did not record it: the roll-out is deterministic
             self.incumbent_result = sim.run(self.incumbent)
         ok = g.success & (g.fault == FAULT_NONE)
+        if self.cfg.learner.refine_accept == "cheaper" and self.incumbent_result is not None:
+            # refining: a policy that works is replaced only by one that costs no more
+            step_c, term_c = self.costs(g)
+            step_i, term_i = self.costs(self.incumbent_result)
+            cheaper = term_c + step_c.sum(-1) <= term_i + step_i.sum(-1)
+            ok = ok & (~self.has_incumbent | cheaper)
         reject = self.has_incumbent & ~ok
         self.incumbent = _select_plan(ok, candidate, self.incumbent)
         kept = g if self.incumbent_result is None else self.incumbent_result
         self.incumbent_result = _select_result(ok, g, kept)
+        starts = ok & ~self.has_incumbent
         self.has_incumbent = self.has_incumbent | ok
+        if self.cfg.costs.force_weight > 0 and bool(starts.any()):
+            self._reprice(starts)
         if not bool(reject.any()):
             return g
         self.weights = torch.where(reject.view(-1, 1, 1), self.incumbent.weights, self.weights)
@@ -554,6 +656,8 @@ class Learner:
             self.has_incumbent = state["has_incumbent"].clone()
             self.found_at = state["found_at"].clone()
             kept = state.get("incumbent_result")
+            if kept is not None and set(kept) != set(RolloutResult.__dataclass_fields__):
+                kept = None  # an older release's record: re-run (a roll-out is deterministic)
             self.incumbent_result = None if kept is None else RolloutResult(**kept)
 
 

@@ -19,6 +19,7 @@ from matplotlib.ticker import MaxNLocator
 from torch import Tensor
 from torch.utils.tensorboard import SummaryWriter
 
+from torchdoor.effort import FIGURES
 from torchdoor.interface import FAULT_NAMES
 from torchdoor.learner import CycleRecord
 
@@ -32,7 +33,9 @@ SUCCESS_TAG = "greedy success per experiment"
 def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     """Scalars of one learning cycle, step = roll-out count (1-based).
 
-    Groups, in TensorBoard's (alphabetical) order: ``explore/*`` and ``greedy/*`` (means over
+    Groups, in TensorBoard's (alphabetical) order: ``effort/*`` (the wrench figures of
+    :mod:`torchdoor.effort`, median over experiments of the exploring roll-outs, median and 90th
+    percentile of the greedy ones), ``explore/*`` and ``greedy/*`` (means over
     experiments; the terminal cost also as 10th/50th/90th percentiles and as a histogram over
     experiments), then ``per_experiment/*`` (``eNN_<signal>``, one card per experiment; each
     experiment's 0/1 greedy success is the image :func:`success_figure`, not a scalar).
@@ -51,6 +54,11 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     writer.add_scalar("explore/controller_fraction", rec.controller_fraction.mean().item(), step)
     writer.add_scalar("explore/faults", (rec.fault != 0).sum().item(), step)
     writer.add_scalar("explore/sigma2", rec.sigma2, step)
+    if rec.effort is not None:  # how hard and how smoothly it pushed (torchdoor.effort)
+        for name in FIGURES:
+            writer.add_scalar(
+                f"effort/explore_{name}_median", rec.effort[name].median().item(), step
+            )
     for e in range(E):
         tag = f"per_experiment/e{e:02d}"
         writer.add_scalar(f"{tag}_terminal_cost", rec.terminal_cost[e].item(), step)
@@ -63,6 +71,12 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
         writer.add_scalar("greedy/total_cost", g["total_cost"].mean().item(), step)
         writer.add_scalar("greedy/opening", g["opening"].mean().item(), step)
         writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
+        for name in [*FIGURES, "commanded_peak_force"]:
+            if name in g:
+                writer.add_scalar(f"effort/greedy_{name}_median", g[name].median().item(), step)
+                writer.add_scalar(
+                    f"effort/greedy_{name}_p90", g[name].float().quantile(0.9).item(), step
+                )
         for e in range(E):
             tag = f"per_experiment/e{e:02d}"
             writer.add_scalar(f"{tag}_greedy_terminal_cost", g["terminal_cost"][e].item(), step)

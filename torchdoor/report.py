@@ -13,7 +13,9 @@ and writes to ``--out`` (default ``reports/``):
 * ``paper_table.md`` / ``.json`` — per task: learned k / n with its 95 % Wilson interval, mean
   roll-outs to learn with its 95 % t-interval, the 90th percentile (an experiment that never
   learned counts as > R), the misses by kind (never opened / opened, not learned / learned,
-  lost), exploration faults and wall time, beside the paper's figures (100 %, ~6, drawer ~10);
+  lost), exploration faults, how hard the learned policies push (median / 90th percentile over
+  experiments of the final greedy roll-out's peak force, RMS force and force rate,
+  :mod:`torchdoor.effort`) and wall time, beside the paper's figures (100 %, ~6, drawer ~10);
 * ``fig_learned_fraction.png`` — the fraction of experiments learned after each roll-out, one
   curve per task, the paper's ~6 / ~10 marked;
 * ``fig2_terminal_cost.png`` / ``fig4_force_profiles.png`` — the paper's Fig. 2 and Fig. 4 for
@@ -82,15 +84,38 @@ def task_rows(
                 "misses": {kind: outcomes.count(kind) for kind in MISS_KINDS},
                 "exploration_faults": sum(s["exploration_faults"] for s in ss),
                 "wall_time_s": sum(s["wall_time_s"] for s in ss),
+                "final_greedy_effort": _effort_quantiles(ss),
             }
         )
     return rows
 
 
+EFFORT_COLUMNS = ("peak_force", "rms_force", "force_rate")
+
+
+def _effort_quantiles(ss: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Median and 90th percentile over all experiments of the final greedy roll-outs' wrench
+    figures (``summary.json``'s ``final_greedy_effort``; runs without them are left out)."""
+    values: dict[str, list[float]] = {}
+    for s in ss:
+        for name, vs in (s.get("final_greedy_effort") or {}).items():
+            values.setdefault(name, []).extend(vs)
+    return {
+        name: {"median": statistics.median(vs), "p90": percentile(vs, 0.9)}
+        for name, vs in values.items()
+        if vs
+    }
+
+
+def _median_p90(effort: dict[str, dict[str, float]], name: str) -> str:
+    q = effort.get(name)
+    return "–" if q is None else f"{q['median']:.1f} / {q['p90']:.1f}"
+
+
 def markdown(rows: list[dict[str, Any]], R: int) -> str:
     head = ["robot", "task", "learned", "95 % CI", "roll-outs to learn (95 % CI)", "p90",
             "paper", "never opened", "opened, not learned", "learned, lost", "faults",
-            "time"]  # fmt: skip
+            "peak force (N)", "RMS force (N)", "force rate (N/s)", "time"]  # fmt: skip
     cells = []
     for r in rows:
         lo, hi = r["learned_ci95"]
@@ -112,6 +137,7 @@ def markdown(rows: list[dict[str, Any]], R: int) -> str:
                 f"{paper[0]} / ~{paper[1]:.0f}",
                 *(miss[kind] for kind in MISS_KINDS),
                 r["exploration_faults"],
+                *(_median_p90(r.get("final_greedy_effort", {}), k) for k in EFFORT_COLUMNS),
                 f"{r['wall_time_s'] / 60:.1f} min",
             ]
         )
@@ -174,6 +200,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("reports"))
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--page",
+        type=Path,
+        default=None,
+        help="also write the results as a page (markdown with the command and commit, the "
+        "learned-fraction figure beside it), e.g. docs/results.md",
+    )
     args = p.parse_args(argv)
     torch.set_num_threads(1)  # the learner's small tensors, the cores to the workers (learn.main)
     try:
@@ -235,11 +268,42 @@ def main(argv: list[str] | None = None) -> int:
         first = [r for r in results if r.status != "failed" and r.trial.seed == args.seeds[0]
                  and r.trial.robot == trials[0].robot]  # fmt: skip
         paper_figures(first, config, args.out)
+    if args.page is not None:
+        write_page(args.page, text, results, args.out, argv)
     print(text)
     failed = [r for r in results if r.status == "failed"]
     for r in failed:
         print(f"failed: {r.trial.trial_id}: {r.error}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def write_page(
+    page: Path, table: str, results: list[TrialResult], out: Path, argv: list[str] | None
+) -> None:
+    """The results as a page of their own: the command that made them, the torchdoor commit
+    every trial ran (from their ``summary.json``), the table, and ``fig_learned_fraction.png``
+    copied beside the page."""
+    import shutil
+
+    args = sys.argv[1:] if argv is None else argv
+    command = " ".join(["python -m torchdoor.report", *args])
+    commits = sorted({str(r.summary.get("commit")) for r in results if r.status != "failed"})
+    page.parent.mkdir(parents=True, exist_ok=True)
+    figure = out / "fig_learned_fraction.png"
+    image = ""
+    if figure.is_file():
+        shutil.copyfile(figure, page.parent / figure.name)
+        image = f"\n![learned fraction after each roll-out]({figure.name})\n"
+    page.write_text(
+        "# Results of this release\n\n"
+        f"Made by `{command}` at torchdoor commit {', '.join(commits)} (each trial's "
+        '`summary.json` records its commit); rerun it to regenerate this page. "Learned": the '
+        "greedy policy succeeds after that roll-out and in every greedy evaluation after it. "
+        "The force columns are the median / 90th percentile over experiments of each "
+        "experiment's final greedy roll-out (`torchdoor.effort`: peak and RMS of the applied "
+        "force, and the RMS of its rate of change, lower is smoother).\n\n"
+        f"{table}{image}"
+    )
 
 
 def paper_figures(results: list[TrialResult], config: Config, out: Path) -> None:

@@ -155,6 +155,7 @@ def run_rollouts(
         "handle": np.zeros((K, T), np.float32),
         "latched": np.zeros((K, T), bool),
         "tool_pos": np.zeros((K, T, 3), np.float32),
+        "grip_wrench": np.zeros((K, T, 6), np.float32),
     }
     length = np.full(K, T, dtype=np.int64)
     success = np.zeros(K, dtype=bool)
@@ -174,6 +175,7 @@ def run_rollouts(
     with torch.inference_mode():
         # per-interval sums: wrench (6), policy wrench (6), speed, ang. speed, controller, phase
         acc = torch.zeros(K, 16)
+        grip_acc = np.zeros((K, 6))  # the grasp's wrench at the end of each outer step
         for step in range(n_outer):
             t = step * rollout.outer_dt
             q_t = torch.as_tensor(q, dtype=torch.float32)
@@ -211,6 +213,7 @@ def run_rollouts(
             )
             for i, w in zip(idx, run, strict=True):
                 q[i], qd[i] = w.joint_state()
+            grip_acc[idx] += np.array([w.grip_wrench() for w in run])
             opening, handle = mech[:, 0], mech[:, 1]
             qi, qdi = q[idx], qd[idx]
             max_open[idx] = np.fmax(max_open[idx], opening)  # a NaN never replaces a value
@@ -237,6 +240,8 @@ def run_rollouts(
                 rec["handle"][rows, k] = _finite_or_zero(handle[write])
                 rec["latched"][rows, k] = [worlds[i].mechanism.latched for i in rows]
                 rec["tool_pos"][rows, k] = np.nan_to_num(tool[write])
+                grip = grip_acc[rows] / ((step % opl) + 1)
+                rec["grip_wrench"][rows, k] = np.nan_to_num(grip, posinf=0.0, neginf=0.0)
             ended = idx[(code != FAULT_NONE) | opened]
             fault[idx] = np.where(code != FAULT_NONE, code, fault[idx])
             success[idx[opened]] = True
@@ -247,6 +252,7 @@ def run_rollouts(
                 on_outer_step(step, t + rollout.outer_dt)
             if last_of_interval:
                 acc.zero_()
+                grip_acc[:] = 0.0
             if not active.any():
                 break
 

@@ -312,6 +312,15 @@ class World:
         q, qd = step_worlds([self], 1, bias, gain, guard)
         return q[0], qd[0]
 
+    def grip_wrench(self) -> tuple[float, ...]:
+        """The wrench [F; M] (6,) the arm exerted on the mechanism through the grasp in the
+        last physics step, N and N m, base frame: the grasp constraint's reaction, negated
+        (zeros before the grasp is attached)."""
+        if self.constraint is None:
+            return (0.0,) * 6
+        f = pb.getConstraintState(self.constraint, physicsClientId=self.client)
+        return tuple(-x for x in f)
+
     def grasp_error(self) -> float:
         """Distance (m) between the tool and the grip point: grasp slip."""
         tool, _ = self.robot.tool_pose()

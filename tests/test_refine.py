@@ -1,0 +1,70 @@
+"""Gentle openings: the refinement of a working policy (``learner.refine_with_controller``,
+``costs.force_weight``) changes nothing before an experiment's policy works, so the learning
+statistics are those without it, bit for bit; it resumes exactly; its figures are recorded."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from torchdoor.learn import load_config, main, run
+from torchdoor.sim.task import load_task
+
+GENTLE = ["learner.refine_with_controller=false", "costs.force_weight=0.005"]
+
+
+@pytest.mark.slow
+def test_refinement_leaves_the_search_bit_identical(tmp_path: Path) -> None:
+    task = load_task("door")
+    runs = {}
+    for name, sets in (("plain", []), ("gentle", GENTLE)):
+        cfg = load_config(overrides=["learner.rollouts=6", *sets])
+        runs[name] = run(
+            task, cfg, 4, 0, 0, tmp_path / name, progress=False, tensorboard=False
+        ).summary
+    plain, gentle = runs["plain"], runs["gentle"]
+    assert gentle["rollouts_to_learn"] == plain["rollouts_to_learn"]
+    assert gentle["outcomes"] == plain["outcomes"]
+    # every exploration roll-out up to an experiment's first greedy success is the same
+    cost_p, cost_g = plain["terminal_cost"], gentle["terminal_cost"]
+    refined = False
+    for e, learned in enumerate(plain["rollouts_to_learn"]):
+        until = len(cost_p) if learned is None else learned
+        assert [r[e] for r in cost_p[:until]] == [r[e] for r in cost_g[:until]]
+        refined |= learned is not None and learned < len(cost_p)
+    assert refined, "no experiment reached its refinement: the test would not see it"
+    assert any([r[e] for r in cost_p] != [r[e] for r in cost_g] for e in range(4)), (
+        "the refinement changed nothing"
+    )
+    # the final greedy roll-outs' figures: one value per experiment
+    for s in (plain, gentle):
+        assert len(s["peak_force"]) == len(s["rms_force"]) == 4
+        # the grip's force is the interaction (the arm's inertia and damping too), so it is not
+        # capped; the commanded wrench is, at f_max = 40 N
+        assert all(0 < f < 1e3 for f in s["peak_force"])
+        effort = s["final_greedy_effort"]
+        assert set(effort) >= {"peak_force", "force_rate", "against_motion"}
+        assert all(0 < f <= 40.0 + 1e-3 for f in effort["commanded_peak_force"])
+
+
+@pytest.mark.slow
+def test_a_gentle_run_resumes_exactly(tmp_path: Path) -> None:
+    """The sampler's stored force costs and the repricing at an experiment's first success
+    survive a checkpoint: 2 roll-outs then resumed to 4 equals 4 straight."""
+    sets = [x for s in GENTLE for x in ("--set", s)]
+    common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress", *sets]
+    assert main([*common, "--rollouts", "4", "--logdir", str(tmp_path / "straight")]) == 0
+    assert main([*common, "--rollouts", "2", "--logdir", str(tmp_path / "cut")]) == 0
+    resume = ["--resume", str(tmp_path / "cut"), "--rollouts", "4", "--workers", "0"]
+    assert main([*resume, "--no-progress"]) == 0
+    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
+    b = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
+    wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
+    assert torch.equal(wa, wb)
