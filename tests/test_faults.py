@@ -167,6 +167,7 @@ def test_nonfinite_state_is_a_costed_failure_and_learning_goes_on(
 # --------------------------------------------------------------------------- (b) hung worker
 
 
+@pytest.mark.slow
 def test_hung_worker_is_detected_restarted_and_rerun(task: TaskSpec) -> None:
     """SIGSTOP one worker right after it received its share; a 2 s timeout finds it."""
     cfg = _config()
@@ -293,6 +294,7 @@ def test_fault_codes_name_the_first_fault_in_order() -> None:
     ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cut_at", [3, 6], ids=["right-after", "later"])
 def test_resume_after_a_faulted_rollout_is_exact(
     task: TaskSpec,

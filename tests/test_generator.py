@@ -49,6 +49,7 @@ def test_the_space_covers_the_issues_combinations() -> None:
     assert max(yaws) > 20 and min(yaws) < -20 and max(map(abs, yaws)) <= 30
 
 
+@pytest.mark.slow
 def test_a_seed_gives_the_same_files_and_they_load_and_pass(tmp_path: Path) -> None:
     args = ["--count", "3", "--seed", "2", "--kinds", "drawer", "flap_top"]
     assert main([*args, "--out", str(tmp_path / "a")]) == 0

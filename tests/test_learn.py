@@ -66,6 +66,7 @@ def test_learns_to_turn_a_knob(tmp_path: Path) -> None:
     assert s["exploration_faults"] == 0
 
 
+@pytest.mark.slow
 def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     out = tmp_path / "run"
     code = main(
@@ -178,6 +179,7 @@ def _assert_same_run(a_dir: Path, b_dir: Path) -> None:
     assert torch.equal(wa, wb)
 
 
+@pytest.mark.slow
 def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     """2 roll-outs, then resumed to 3, equals 3 roll-outs straight (same seed)."""
     common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress"]
@@ -200,6 +202,7 @@ def test_resume_gives_the_same_summary(tmp_path: Path) -> None:
     _assert_same_run(tmp_path / "straight", tmp_path / "resumed")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interrupt_at", [3, 4], ids=["exploring", "evaluating"])
 def test_interrupted_anywhere_then_resumed_is_exact(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, interrupt_at: int
@@ -284,6 +287,7 @@ def test_unwritable_logdir_exits_2_naming_it(
     assert len(err.splitlines()) == 1 and where in err and "cannot write" in err
 
 
+@pytest.mark.slow
 def test_a_runs_config_yaml_repeats_the_run(tmp_path: Path) -> None:
     """``--config RUN/config.yaml`` repeats the run: its settings, task, experiments, seed and
     workers, and the same results."""

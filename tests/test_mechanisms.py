@@ -105,8 +105,25 @@ def test_torque_tasks_are_shipped() -> None:
 
 
 # ---------------------------------------------------------------------------- the checks
-@pytest.mark.parametrize("name", TASKS, ids=_id)
-@pytest.mark.parametrize("robot", ROBOTS)
+def _check_cases() -> list:
+    """(robot, task) pairs: the LWR4 on the shipped tasks in the fast tier, the other arms and the
+    variants in the slow one."""
+    return [
+        pytest.param(
+            robot,
+            name,
+            id=f"{robot}-{_id(name)}",
+            marks=() if robot == "lwr4" and name in SHIPPED else pytest.mark.slow,
+        )
+        for robot in ROBOTS
+        for name in TASKS
+    ]
+
+
+SHIPPED = {p.stem for p in TASKS_DIR.glob("*.yaml")}
+
+
+@pytest.mark.parametrize(("robot", "name"), _check_cases())
 def test_mechanism_checks_pass(robot: str, name: str, worlds) -> None:
     world = worlds(robot, name)
     task = load_task(name)

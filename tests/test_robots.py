@@ -219,6 +219,7 @@ def test_another_arm_learns_the_door(tmp_path: Path, robot: str) -> None:
     assert sum(s["final_greedy_success"]) >= 3
 
 
+@pytest.mark.slow
 def test_a_run_folder_keeps_its_robot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """``--robot`` is recorded in the run folder (robot.yaml, config.yaml, summary.json,
     policy.pt); ``--resume`` continues on it, ``replay`` plays it there or, with ``--robot``, on

@@ -394,6 +394,7 @@ def test_a_simulator_switched_to_another_task_gives_a_fresh_ones_results(
         _assert_same(sim.run(plans[1]), reference[1])
 
 
+@pytest.mark.slow
 def test_a_shared_simulator_starts_new_workers_only_for_another_number_of_worlds(
     task: TaskSpec, cfg: Config
 ) -> None:
@@ -515,6 +516,7 @@ def test_worker_killed_during_run_is_restarted(
     _assert_same(sim2.run(plans[0]), reference[0])  # and the restarted worker keeps working
 
 
+@pytest.mark.slow
 def test_worker_killed_between_runs_is_restarted(
     task: TaskSpec, cfg: Config, plans: list, reference: list[RolloutResult]
 ) -> None:

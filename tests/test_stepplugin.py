@@ -114,6 +114,7 @@ def test_a_law_acts_only_for_its_steps() -> None:
     assert np.array_equal(states["python"], states["plugin"])
 
 
+@pytest.mark.slow
 def test_the_mechanism_checks_are_the_same_on_both_paths() -> None:
     for task, robot in (("cabinet_door", "lwr4"), ("knob_door", "panda")):
         reports = {}

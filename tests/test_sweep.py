@@ -105,6 +105,7 @@ def test_search_space_is_checked_at_once(tmp_path: Path) -> None:
     assert score(0.0, float("inf"), 20) < score(0.0, 20.0, 20)
 
 
+@pytest.mark.slow
 def test_search_on_local_ray_tune_writes_one_row_per_setting(tmp_path: Path) -> None:
     space = tmp_path / "space.yaml"
     space.write_text("learner.sigma2: {uniform: [30, 60]}\n")
@@ -130,6 +131,7 @@ def _scalar_steps(folder: Path) -> dict[str, list[int]]:
     return {tag: [e.step for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
 
 
+@pytest.mark.slow
 def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curve(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
