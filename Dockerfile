@@ -14,19 +14,20 @@ ARG TORCH_INDEX_URL=https://download.pytorch.org/whl/cpu
 ARG WHEELS=""
 ARG PIP_INDEX_URL
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONUNBUFFERED=1
-# CPU-only torch: from the wheel folder when given, else from its CPU index (pip would otherwise
-# pick the CUDA build)
+# CPU-only torch: from the wheel folder when given (its own dependencies from the package index;
+# a local "+cpu" build sorts above the index's), else from its CPU index (pip would otherwise pick
+# the CUDA build)
 RUN --mount=type=secret,id=cacert --mount=type=bind,source=.,target=/context \
     if [ -s /run/secrets/cacert ]; then export PIP_CERT=/run/secrets/cacert; fi; \
     if [ -n "$WHEELS" ]; then \
-        pip install --no-index --find-links "/context/$WHEELS" "torch==$TORCH_VERSION"; \
+        pip install --find-links "/context/$WHEELS" "torch==$TORCH_VERSION"; \
     else \
         pip install "torch==$TORCH_VERSION" --index-url "$TORCH_INDEX_URL"; \
     fi
 
 # the dependency layer: only pyproject.toml and an empty package (version, no code, an empty
 # README), so editing code or the README keeps it cached
-WORKDIR /opt/torchdoor
+WORKDIR /tmp/torchdoor-deps
 COPY pyproject.toml ./
 RUN --mount=type=secret,id=cacert --mount=type=bind,source=.,target=/context \
     if [ -s /run/secrets/cacert ]; then export PIP_CERT=/run/secrets/cacert; fi; \
@@ -34,7 +35,8 @@ RUN --mount=type=secret,id=cacert --mount=type=bind,source=.,target=/context \
     mkdir -p torchdoor/sim urdf configs/tasks/variants configs/robots && touch README.md \
     && echo '__version__ = "0"' > torchdoor/__init__.py \
     && pip install $links "setuptools>=77" wheel . && pip uninstall -y torchdoor \
-    && cd / && rm -rf /opt/torchdoor
+    && cd / && rm -rf /tmp/torchdoor-deps
+WORKDIR /
 
 # the package, built into a wheel in a stage of its own: the image gets the wheel's install, not a
 # second copy of the source

@@ -6,8 +6,8 @@ controller alone once free, relatches when let go; a knob only turns under a tor
 Sec. II and IV).
 
 An arm that cannot do one of these for a task is listed in :data:`KNOWN_MISSES`, with its reason
-(measured, README: *Arms*): the test then checks that the miss is still the one recorded, so a
-change that cures it or breaks something else shows.
+(measured, docs/robot_schema.md): the test then checks that the miss is still the one
+recorded, so a change that cures it or breaks something else shows.
 """
 
 from __future__ import annotations
@@ -33,10 +33,11 @@ ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
 PAPER_TASKS = {"door", "sliding_door", "cabinet_door", "drawer", "flap"}
 KNOWN_MISSES: dict[tuple[str, str], set[str]] = {
     # the low drawer grasped from above: 0.63 m up at the Panda's mount, beyond its reach with
-    # the tool pointing down (the mount that reaches the shipped tasks' handles, docs/robots.md)
+    # the tool pointing down (the mount that reaches the shipped tasks' handles;
+    # docs/robot_schema.md)
     ("panda", "drawer_press_in"): {"reach"},
-    # the iiwa at the LWR4's damping: 6 N opens the door turned 15 degrees to 0.40 of 0.45 rad in
-    # 6 s (the controller and the learner push up to 40 N; docs/robots.md)
+    # the iiwa: 6 N at the handle opens the door turned 15 degrees only to 0.09 of 0.45 rad in
+    # 6 s (the controller and the learner push up to 40 N; docs/robot_schema.md)
     ("iiwa", "cabinet_door_yaw15"): {"handle_force_opens"},
 }
 """(robot, variant) -> the checks that arm is known to fail there, and why (measured). The shipped

@@ -27,7 +27,20 @@ def test_ci_installs_and_tests_like_the_readme() -> None:
     assert "python -m pytest" in readme and "python -m pytest" in ci
     # the image is the runtime: the same torch, CPU wheels, no dev extra, the main job
     docker = (ROOT / "Dockerfile").read_text()
-    assert "torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in docker
-    assert "[dev]" not in docker and "pip install --no-deps ." in docker
+    assert "ARG TORCH_VERSION=2.13.0" in docker
+    assert "ARG TORCH_INDEX_URL=https://download.pytorch.org/whl/cpu" in docker
+    assert '"torch==$TORCH_VERSION" --index-url "$TORCH_INDEX_URL"' in docker
+    assert "[dev]" not in docker and "pip install --no-deps /dist/*.whl" in docker
     assert '"python", "-m", "torchdoor.learn"' in docker
     assert "USER torchdoor" in docker and "VOLUME" in docker
+
+
+def test_readme_is_short_and_its_links_resolve() -> None:
+    """A newcomer's five minutes: at most 250 lines, and every local link and image exists."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 250
+    links = re.findall(r"\]\(([^)#\s]+)\)", text)
+    assert links, "no links found: the pattern is wrong"
+    for link in links:
+        if "://" not in link:
+            assert (ROOT / link).exists(), f"README links to {link}, which does not exist"

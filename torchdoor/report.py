@@ -42,6 +42,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import torch
+from matplotlib.ticker import MaxNLocator
 
 from torchdoor import monitor
 from torchdoor.config import ConfigError
@@ -155,6 +156,7 @@ def learned_fraction_figure(
     for ax, robot in zip(axes[0], order, strict=True):
         _learned_fraction(ax, {t: ss for (r, t), ss in summaries.items() if r == robot}, x, R)
         ax.set_title(robot)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # roll-outs are whole
     axes[0][0].set_ylabel("fraction of experiments learned")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -287,7 +289,9 @@ def write_page(
 
     args = sys.argv[1:] if argv is None else argv
     command = " ".join(["python -m torchdoor.report", *args])
-    commits = sorted({str(r.summary.get("commit")) for r in results if r.status != "failed"})
+    commits = sorted(
+        {str(r.summary.get("git_commit"))[:7] for r in results if r.status != "failed"}
+    )
     page.parent.mkdir(parents=True, exist_ok=True)
     figure = out / "fig_learned_fraction.png"
     image = ""
