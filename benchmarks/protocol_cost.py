@@ -9,6 +9,8 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
 
     python benchmarks/protocol_cost.py                       # five tasks, seed 0
     python benchmarks/protocol_cost.py --tasks door --seed 3
+    python benchmarks/protocol_cost.py --robot panda         # another arm
+    python benchmarks/protocol_cost.py --set physics.inner_loop=python  # the Python inner loop
     python benchmarks/protocol_cost.py --keep /tmp/records  # keep the learning records too
 """
 
@@ -77,6 +79,7 @@ def main() -> None:
     ap.add_argument("-e", "--experiments", type=int, default=20)
     ap.add_argument("-r", "--rollouts", type=int, default=20)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     ap.add_argument(
         "--keep", type=Path, help="write the records to this new folder (default: a temporary one)"
     )
@@ -92,6 +95,8 @@ def main() -> None:
         cmd += ["-e", str(args.experiments), "-r", str(args.rollouts)]
         for s in args.set:
             cmd += ["--set", s]
+        if args.robot is not None:
+            cmd += ["--robot", args.robot]
         t0 = time.monotonic()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         peak = [0]
@@ -111,7 +116,11 @@ def main() -> None:
         records = [json.loads(p.read_text()) for p in sorted(Path(out).glob("*.json"))]
 
     size = f"{args.experiments} x {args.rollouts}"
-    print(f"one-seed protocol, seed {args.seed}, {args.workers} workers, {size} per task\n")
+    arm = args.robot or "lwr4"
+    print(
+        f"one-seed protocol, seed {args.seed}, {arm}, {args.workers} workers, {size} per task, "
+        f"settings {args.set}\n"
+    )
     print("| task | learned | wall time |")
     print("|---|---|---|")
     for r in records:
