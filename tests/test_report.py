@@ -54,11 +54,11 @@ def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Pat
     assert (trials[0] / "summary.json").stat().st_mtime_ns == stamp
     text = page.read_text()
     assert "python -m torchdoor.report --tasks door --seeds 0 1" in text and "| door | " in text
-    assert "](fig_learned_fraction.png)" in text
+    assert "](results_learned_fraction.png)" in text
     # the commit each trial recorded (None outside a git checkout of torchdoor's)
     commit = json.loads((trials[0] / "summary.json").read_text())["git_commit"]
     assert f"at torchdoor commit {str(commit)[:7]} " in text
-    assert (page.parent / "fig_learned_fraction.png").stat().st_size > 1000
+    assert (page.parent / "results_learned_fraction.png").stat().st_size > 1000
     # another protocol (2 roll-outs) makes other trials, beside the first two
     assert main([*args[:-1], "2", "--workers", "0", "--out", str(out)]) == 0
     assert len(list((out / "trials").iterdir())) == 4

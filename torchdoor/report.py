@@ -17,9 +17,10 @@ and writes to ``--out`` (default ``reports/``):
   experiments of the final greedy roll-out's peak force, RMS force and force rate,
   :mod:`torchdoor.effort`) and wall time, beside the paper's figures (100 %, ~6, drawer ~10);
 * ``fig_learned_fraction.png`` — the fraction of experiments learned after each roll-out, one
-  curve per task, the paper's ~6 / ~10 marked;
+  curve per task (one curve of all tasks for more than 12: a generated set), the paper's ~6 / ~10
+  marked;
 * ``fig2_terminal_cost.png`` / ``fig4_force_profiles.png`` — the paper's Fig. 2 and Fig. 4 for
-  the first seed, one panel per task, from its trials' summary.json and policy.pt.
+  the first seed, one panel per task (the first 12), from its trials' summary.json and policy.pt.
 
 Without ``--address`` the trials run one after the other in this process (no Ray needed); with
 ``--address auto`` or ``ray://host:port`` they run as Ray tasks on that cluster, exactly as
@@ -91,6 +92,7 @@ def task_rows(
     return rows
 
 
+MAX_CURVES = 12  # tasks drawn one by one in the figures; more are pooled (or left out of Fig. 2/4)
 EFFORT_COLUMNS = ("peak_force", "rms_force", "force_rate")
 
 
@@ -154,7 +156,10 @@ def learned_fraction_figure(
     x = list(range(0, R + 1))
     order = sorted(robots, key=lambda r: (r != DEFAULT_ROBOT, r))
     for ax, robot in zip(axes[0], order, strict=True):
-        _learned_fraction(ax, {t: ss for (r, t), ss in summaries.items() if r == robot}, x, R)
+        per_task = {t: ss for (r, t), ss in summaries.items() if r == robot}
+        if len(per_task) > MAX_CURVES:  # a generated set: one curve of all its tasks
+            per_task = {f"all {len(per_task)} tasks": [s for ss in per_task.values() for s in ss]}
+        _learned_fraction(ax, per_task, x, R)
         ax.set_title(robot)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # roll-outs are whole
     axes[0][0].set_ylabel("fraction of experiments learned")
@@ -269,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         learned_fraction_figure(summaries, args.rollouts, args.out / "fig_learned_fraction.png")
         first = [r for r in results if r.status != "failed" and r.trial.seed == args.seeds[0]
                  and r.trial.robot == trials[0].robot]  # fmt: skip
-        paper_figures(first, config, args.out)
+        paper_figures(first[:MAX_CURVES], config, args.out)  # a panel per trial
     if args.page is not None:
         write_page(args.page, text, results, args.out, argv)
     print(text)
@@ -284,7 +289,7 @@ def write_page(
 ) -> None:
     """The results as a page of their own: the command that made them, the torchdoor commit
     every trial ran (from their ``summary.json``), the table, and ``fig_learned_fraction.png``
-    copied beside the page."""
+    copied beside the page as ``<page>_learned_fraction.png``."""
     import shutil
 
     args = sys.argv[1:] if argv is None else argv
@@ -296,8 +301,10 @@ def write_page(
     figure = out / "fig_learned_fraction.png"
     image = ""
     if figure.is_file():
-        shutil.copyfile(figure, page.parent / figure.name)
-        image = f"\n![learned fraction after each roll-out]({figure.name})\n"
+        # named after the page, so that two pages in one folder keep their own figures
+        copy = page.parent / f"{page.stem}_learned_fraction.png"
+        shutil.copyfile(figure, copy)
+        image = f"\n![learned fraction after each roll-out]({copy.name})\n"
     page.write_text(
         "# Results of this release\n\n"
         f"Made by `{command}` at torchdoor commit {', '.join(commits)} (each trial's "
