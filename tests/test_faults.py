@@ -306,44 +306,22 @@ def test_resume_after_a_faulted_rollout_is_exact(
     """Roll-out 1 faults (a NaN state in world 0); the run is cut at simulator call ``cut_at``
     (the 2nd or 3rd cycle) and resumed: the summary and weights equal the uninterrupted run's,
     so a world that faulted carries nothing of it into later roll-outs."""
-    straight = run(
-        task,
-        _config(4, inner_loop=nan_world.inner_loop),
-        E,
-        0,
-        0,
-        tmp_path / "a",
-        progress=False,
-        tensorboard=False,
-    )
+
+    def learn(folder: str, resume: bool = False):  # 4 roll-outs, the injector's inner loop
+        cfg = _config(4, inner_loop=nan_world.inner_loop)
+        return run(task, cfg, E, 0, 0, tmp_path / folder, resume=resume, progress=False,
+                   tensorboard=False)  # fmt: skip
+
+    straight = learn("a")
     assert nan_world.injected == 1 and straight.summary["exploration_faults"] >= 1
     nan_world.budget, nan_world.target = 1, None
     original = BatchedSimulator.run
     interrupt_simulator_at(monkeypatch, cut_at)
     with pytest.raises(KeyboardInterrupt):
-        run(
-            task,
-            _config(4, inner_loop=nan_world.inner_loop),
-            E,
-            0,
-            0,
-            tmp_path / "b",
-            progress=False,
-            tensorboard=False,
-        )
+        learn("b")
     monkeypatch.setattr(BatchedSimulator, "run", original)
     assert nan_world.injected == 2  # the cut run faulted the same way before its cut
-    resumed = run(
-        task,
-        _config(4, inner_loop=nan_world.inner_loop),
-        E,
-        0,
-        0,
-        tmp_path / "b",
-        resume=True,
-        progress=False,
-        tensorboard=False,
-    )
+    resumed = learn("b", resume=True)
     a, b = dict(straight.summary), dict(resumed.summary)
     a.pop("wall_time_s"), b.pop("wall_time_s")
     assert a == b
