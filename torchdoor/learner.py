@@ -380,23 +380,26 @@ class Learner:
             terminal = terminal + torch.where(refining & failed, self._refining_offset(), 0.0)
         return step, terminal
 
-    def _refining_offset(self) -> float:
+    def _wrench_cap(self) -> float:
+        """|[F_max; M_max]| of the controller's caps (N, N m): what the costs scale by."""
         cc = self.cfg.controller
+        return math.hypot(cc.max_force, cc.max_torque)
+
+    def _refining_offset(self) -> float:
         return refining_failure_offset(
-            self.cfg.costs, self.cfg.rollout.episode_length, math.hypot(cc.max_force, cc.max_torque)
+            self.cfg.costs, self.cfg.rollout.episode_length, self._wrench_cap()
         )
 
     def force_costs(self, r: RolloutResult) -> Tensor:
         """The force cost (E, T) of each opening of a result
         (:func:`torchdoor.costs.opening_force_costs`)."""
-        cc = self.cfg.controller
         return opening_force_costs(
             r.grip_wrench,
             r.success & (r.fault == FAULT_NONE),
             r.length,
             self.cfg.rollout.learn_dt,
             self.cfg.costs,
-            math.hypot(cc.max_force, cc.max_torque),
+            self._wrench_cap(),
         )
 
     def failure_offset(self) -> float:
@@ -404,7 +407,7 @@ class Learner:
         return self.cfg.costs.failure_offset(
             self.cfg.rollout.episode_length,
             self.cfg.controller.v_d,
-            math.hypot(self.cfg.controller.max_force, self.cfg.controller.max_torque),
+            self._wrench_cap(),
         )
 
     def _reprice(self, rows: Tensor) -> None:
@@ -423,7 +426,6 @@ class Learner:
 
     def _base_costs(self, r: RolloutResult) -> tuple[Tensor, Tensor]:
         rc = self.cfg.rollout
-        cc = self.cfg.controller
         return rollout_costs(
             r.speed,
             r.policy_wrench,
@@ -436,7 +438,7 @@ class Learner:
             rc.learn_dt,
             rc.episode_length,
             self.cfg.costs,
-            math.hypot(cc.max_force, cc.max_torque),
+            self._wrench_cap(),
         )
 
     def effort(self, r: RolloutResult) -> dict[str, Tensor]:
