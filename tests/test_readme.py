@@ -24,7 +24,9 @@ def test_ci_installs_and_tests_like_the_readme() -> None:
     ci = (ROOT / ".ci" / "run").read_text()
     install = 'pip install torch==2.13.0 -e ".[dev]"'
     assert install in readme and install in ci
-    assert "python -m pytest" in readme and "python -m pytest" in ci
+    # the README's test command, as CI runs it (its own line in both)
+    test = "python -m pytest -n auto"
+    assert f"\n{test}\n" in readme and f"\n{test}\n" in ci
     # the image is the runtime: the same torch, CPU wheels, no dev extra, the main job
     docker = (ROOT / "Dockerfile").read_text()
     assert "ARG TORCH_VERSION=2.13.0" in docker

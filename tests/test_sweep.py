@@ -57,6 +57,7 @@ def test_aggregate_names_the_worst_task_per_setting() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one Ray at a time (ports, sockets) under -n
 def test_sweep_on_local_ray_records_failures_and_resumes(tmp_path: Path) -> None:
     """door + a door out of reach, 1 x 1 each, on a local Ray: the reachable trial finishes,
     the other is recorded as failed with its error (exit 1); a rerun skips the finished one."""
@@ -106,6 +107,7 @@ def test_search_space_is_checked_at_once(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one Ray at a time (ports, sockets) under -n
 def test_search_on_local_ray_tune_writes_one_row_per_setting(tmp_path: Path) -> None:
     space = tmp_path / "space.yaml"
     space.write_text("learner.sigma2: {uniform: [30, 60]}\n")
@@ -174,6 +176,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one Ray at a time (ports, sockets) under -n
 def test_a_sweep_without_address_leaves_a_running_cluster_alone(tmp_path: Path) -> None:
     """With a cluster up on this machine (``ray start --head --block``, its own RAY_TMPDIR),
     ``torchdoor.sweep`` without ``--address`` starts a local Ray of its own (it used to join
