@@ -278,6 +278,21 @@ CASES: list[Case] = [
     ),
     ("learn-scalar-section", "learn", _mut("learner", 5), "learner", "expected a mapping"),
     (
+        "learn-shrink-range",
+        "learn",
+        _mut("learner.refine_shrink", 1.0),
+        "learner.refine_shrink",
+        "must be in (0, 1)",
+    ),
+    (
+        "learn-shrink-not-elitist",
+        "learn",
+        lambda d: d["learner"].update(refine="shrink", elitist=False),
+        "learner.refine",
+        "shrink needs elitist: true",
+    ),
+    ("learn-refine-kind", "learn", _mut("learner.refine", "grow"), "learner.refine", "shrink"),
+    (
         "learn-joint-damping-moved",
         "learn",
         _mut("rollout.joint_damping", [1, 2, 3]),

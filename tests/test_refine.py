@@ -1,6 +1,7 @@
 """Gentle openings: the refinement of a working policy (``learner.refine_with_controller``,
-``costs.force_weight``) changes nothing before an experiment's policy works, so the learning
-statistics are those without it, bit for bit; it resumes exactly; its figures are recorded."""
+``costs.force_weight``, ``learner.refine: shrink``) changes nothing before an experiment's policy
+works, so the learning statistics are those without it, bit for bit; it resumes exactly; its
+figures are recorded."""
 
 from __future__ import annotations
 
@@ -59,6 +60,74 @@ def test_a_gentle_run_resumes_exactly(tmp_path: Path) -> None:
     assert main([*common, "--rollouts", "4", "--logdir", str(tmp_path / "straight")]) == 0
     assert main([*common, "--rollouts", "2", "--logdir", str(tmp_path / "cut")]) == 0
     resume = ["--resume", str(tmp_path / "cut"), "--rollouts", "4", "--workers", "0"]
+    assert main([*resume, "--no-progress"]) == 0
+    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
+    b = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
+    wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
+    assert torch.equal(wa, wb)
+
+
+SHRINK = ["learner.refine=shrink", "learner.refine_max_time=4.0"]
+
+
+def test_a_plan_in_the_default_layout_keeps_its_values_and_takes_the_strides() -> None:
+    """A plan assembled another way is copied into the default path's memory layout: batched
+    CPU products round differently for differently strided operands, so every other
+    experiment's roll-outs would move in the last bits."""
+    from torchdoor.learner import Learner, _in_layout_of
+
+    cfg = load_config(overrides=SHRINK)
+    lr = Learner(cfg, 1.0, 3, 3, seed=0)
+    template = lr.plan(greedy=True)
+    transposed = torch.randn(3, 10, 3).transpose(1, 2)  # (E, D, M) strided as (E, M, D)
+    template = template.__class__(**{**template.__dict__, "weights": transposed})
+    other = lr.plan(greedy=True)
+    other.weights.normal_()
+    out = _in_layout_of(template, other)
+    assert out.weights.stride() == transposed.stride() != other.weights.stride()
+    assert torch.equal(out.weights, other.weights) and out is not other
+
+
+@pytest.mark.slow
+def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> None:
+    """``refine: shrink``: roll-outs to learn and outcomes as without it, bit for bit; the
+    experiments that refined keep a smaller copy of their first working profile, opening
+    within ``refine_max_time``, with less force."""
+    task = load_task("door")
+    runs = {}
+    for name, sets in (("plain", []), ("shrink", SHRINK)):
+        cfg = load_config(overrides=["learner.rollouts=8", *sets])
+        runs[name] = run(task, cfg, 4, 0, 0, tmp_path / name, progress=False, tensorboard=False)
+    plain, shrink = runs["plain"].summary, runs["shrink"].summary
+    assert shrink["rollouts_to_learn"] == plain["rollouts_to_learn"]
+    assert shrink["outcomes"] == plain["outcomes"]
+    assert shrink["greedy_success_rate"] == plain["greedy_success_rate"]
+    lr = runs["shrink"].learner
+    shrunk = [e for e in range(4) if float(lr.refine_scale[e]) != 0.85]
+    assert shrunk, "no experiment tried a shrunk profile: the test would not see it"
+    peak_p, peak_s = plain["peak_force"], shrink["peak_force"]
+    times = shrink["final_greedy_effort"]["time_to_open"]
+    lower = [e for e in range(4) if peak_s[e] < 0.9 * peak_p[e]]
+    assert lower, f"no final opening is gentler: {peak_p} -> {peak_s}"
+    for e in lower:  # a shrunk profile was accepted: it opened in time
+        assert times[e] <= 4.0 + 1e-6
+    assert sorted(peak_s)[1] < sorted(peak_p)[1]  # the lower median
+
+
+@pytest.mark.slow
+def test_a_shrinking_run_resumes_exactly(tmp_path: Path) -> None:
+    """The factor of each experiment's next shrunk candidate survives a checkpoint."""
+    sets = [x for s in SHRINK for x in ("--set", s)]
+    common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress", *sets]
+    assert main([*common, "--rollouts", "6", "--logdir", str(tmp_path / "straight")]) == 0
+    assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "cut")]) == 0
+    ckpt = torch.load(tmp_path / "cut" / "checkpoint.pt", weights_only=False)["learner"]
+    assert (ckpt["refine_scale"] != 0.85).any(), "no factor moved before the cut"
+    resume = ["--resume", str(tmp_path / "cut"), "--rollouts", "6", "--workers", "0"]
     assert main([*resume, "--no-progress"]) == 0
     a = json.loads((tmp_path / "straight" / "summary.json").read_text())
     b = json.loads((tmp_path / "cut" / "summary.json").read_text())

@@ -115,18 +115,19 @@ def summarize(
         "peak_force": effort.get("peak_force", []),
         "rms_force": effort.get("rms_force", []),
         "final_greedy_effort": effort,
-        "effort_units": dict(UNITS),
+        "effort_units": {**UNITS, "time_to_open": "s"},
         "wall_time_s": round(wall_time, 3),
     }
 
 
 def final_greedy_effort(learner: Learner) -> dict[str, list[float]]:
-    """The wrench figures (:mod:`torchdoor.effort`) of each experiment's last greedy roll-out:
-    name -> E values (N, N m, N/s), or {} before any greedy evaluation."""
+    """The wrench figures (:mod:`torchdoor.effort`) of each experiment's last greedy roll-out
+    and its time to open (s; the episode's length where it did not): name -> E values (N,
+    N m, N/s, s), or {} before any greedy evaluation."""
     last = next((h.greedy for h in reversed(learner.history) if h.greedy is not None), None)
     if last is None or "peak_force" not in last:
         return {}
-    names = [*FIGURES, "commanded_peak_force"]
+    names = [*FIGURES, "commanded_peak_force", "time_to_open"]
     return {name: [round(float(v), 4) for v in last[name]] for name in names if name in last}
 
 

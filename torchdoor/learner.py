@@ -143,6 +143,25 @@ class LearnerConfig:
             updated policy whose greedy roll-out succeeds; ``cheaper`` — one whose greedy
             roll-out succeeds at no higher cost (the costs with ``costs.force_weight``), so a
             refinement never trades a gentle opening for a faster, harder one.
+        refine: how an experiment's greedy candidate is made once it has a policy that works
+            (``elitist``): ``pi2`` — the PI² update, as before it worked; ``shrink`` — its
+            working policy with the whole wrench profile scaled by ``refine_shrink`` (the
+            incumbent's phase tables kept): accepted where its greedy roll-out opens the
+            mechanism too (within ``refine_max_time``); the next factor is the square of one
+            that worked (at least 0.5) and the square root of one that did not (twice or half
+            the step in log scale). The force a learned profile applies is
+            mostly pushed against the mechanism's joints and stops, not along its motion
+            (cabinet door, seed 0, traced: 26-32 N of a 31-40 N grip peak across the motion),
+            so a smaller copy of the same profile opens the same way with less of it. Where
+            the policy worked first is untouched: success and roll-outs to learn are those of
+            ``pi2`` (the candidate is built in the default path's memory layout, see
+            :func:`_in_layout_of`, so the other experiments' roll-outs stay bit-identical).
+        refine_shrink: the first scale factor of ``refine: shrink``, in (0, 1).
+        refine_max_time: s; a shrunk candidate is accepted only where it opened within this
+            time (0: within the episode). Without it the search shrinks a profile until it
+            barely opens before the episode ends (door, cabinet door, knob door, seed 0: 5.2-5.4
+            s of 6 s against 1.9-2.4 s before refining), an opening that any disturbance
+            undoes.
     """
 
     rollouts: int = 20
@@ -169,6 +188,9 @@ class LearnerConfig:
     elite_clock: bool = True
     refine_with_controller: bool = True
     refine_accept: Literal["works", "cheaper"] = "works"
+    refine: Literal["pi2", "shrink"] = "pi2"
+    refine_shrink: float = 0.85
+    refine_max_time: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -183,6 +205,9 @@ class LearnerConfig:
         require(0 <= self.prior_shrink_torque < 1, "prior_shrink_torque", "must be in [0, 1)")
         require(self.sampler_size >= 1, "sampler_size", "must be >= 1")
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
+        require(0 < self.refine_shrink < 1, "refine_shrink", "must be in (0, 1)")
+        require(self.refine_max_time >= 0, "refine_max_time", "must be >= 0 (s)")
+        require(self.refine == "pi2" or self.elitist, "refine", "shrink needs elitist: true")
 
 
 @dataclass(frozen=True)
@@ -282,6 +307,8 @@ class Learner:
         self.incumbent_result: RolloutResult | None = None
         # roll-out index at which each experiment first stored a success (-1: not yet)
         self.found_at = torch.full((self.E,), -1, dtype=torch.long)
+        # the factor of each experiment's next ``refine: shrink`` candidate
+        self.refine_scale = torch.full((self.E,), config.learner.refine_shrink)
         self.history: list[CycleRecord] = []
 
     # ------------------------------------------------------------------ planning
@@ -552,11 +579,24 @@ class Learner:
         rec = self.learn_from(explore, plan)
         if self.rollout_index % self.cfg.learner.greedy_every == 0:
             candidate = self.plan(greedy=True)
+            shrinking = torch.zeros(self.E, dtype=torch.bool)
+            if self.cfg.learner.refine == "shrink" and bool(self.has_incumbent.any()):
+                shrinking = self.has_incumbent.clone()
+                candidate = _in_layout_of(
+                    candidate, _select_plan(shrinking, self._shrunk_incumbent(), candidate)
+                )
             g = sim.run(candidate)
             if self.cfg.learner.greedy_elite:
                 candidate, g = self._elite_fallback(sim, candidate, g)
             if self.cfg.learner.elitist:
-                g = self._accept_or_keep(sim, candidate, g)
+                slow = shrinking & (g.time_to_open > self._refine_time_limit())
+                failed = shrinking & (~(g.success & (g.fault == FAULT_NONE)) | slow)
+                g = self._accept_or_keep(sim, candidate, g, refuse=slow)
+                # a factor too small for the opening: the next try goes half as far; one that
+                # worked: the next goes twice as far (in log scale, down to 1/2 a try)
+                f = self.refine_scale
+                ahead = torch.where(shrinking, (f * f).clamp_min(0.5), f)
+                self.refine_scale = torch.where(failed, f.sqrt(), ahead)
             step, terminal = self.costs(g)
             rec.greedy = {
                 "success": g.success & (g.fault == FAULT_NONE),
@@ -588,17 +628,35 @@ class Learner:
             done.append(rec)
         return done
 
+    def _shrunk_incumbent(self) -> RolloutPlan:
+        """The incumbent with its wrench profile scaled by ``refine_scale`` (``refine:
+        shrink``): the same phase tables and clock, weights ``(E, D, M)`` times the factor."""
+        scaled = self.incumbent.weights * self.refine_scale.view(-1, 1, 1)
+        return dataclasses.replace(self.incumbent, weights=scaled)
+
+    def _refine_time_limit(self) -> float:
+        """s: the latest opening a shrunk candidate may make (``refine_max_time``)."""
+        limit = self.cfg.learner.refine_max_time
+        return limit if limit > 0 else float("inf")
+
     def _accept_or_keep(
-        self, sim: Simulator, candidate: RolloutPlan, g: RolloutResult
+        self,
+        sim: Simulator,
+        candidate: RolloutPlan,
+        g: RolloutResult,
+        refuse: Tensor | None = None,
     ) -> RolloutResult:
         """Elitist acceptance: a candidate whose greedy roll-out succeeded becomes the incumbent;
         where it failed and an incumbent exists, the update is undone and the incumbent's
         recorded greedy roll-out stands in for it. Returns the greedy result of the policy each
-        experiment keeps."""
+        experiment keeps. ``refuse`` (E,) bool: candidates not accepted whatever they did
+        (where an incumbent exists: a shrunk one that opened too late)."""
         if self.incumbent_result is None and bool(self.has_incumbent.any()):
             # resumed from a checkpoint that did not record it: the roll-out is deterministic
             self.incumbent_result = sim.run(self.incumbent)
         ok = g.success & (g.fault == FAULT_NONE)
+        if refuse is not None:
+            ok = ok & ~(refuse & self.has_incumbent)
         if self.cfg.learner.refine_accept == "cheaper" and self.incumbent_result is not None:
             # refining: a policy that works is replaced only by one that costs no more
             step_c, term_c = self.costs(g)
@@ -645,6 +703,7 @@ class Learner:
                 None if self.incumbent_result is None else dataclasses.asdict(self.incumbent_result)
             ),
             "found_at": self.found_at.clone(),
+            "refine_scale": self.refine_scale.clone(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -657,6 +716,8 @@ class Learner:
             self.incumbent = RolloutPlan(**state["incumbent"])
             self.has_incumbent = state["has_incumbent"].clone()
             self.found_at = state["found_at"].clone()
+            if "refine_scale" in state:  # (a release before ``refine`` starts afresh)
+                self.refine_scale = state["refine_scale"].clone()
             kept = state.get("incumbent_result")
             if kept is not None and set(kept) != set(RolloutResult.__dataclass_fields__):
                 kept = None  # an older release's record: re-run (a roll-out is deterministic)
@@ -679,6 +740,21 @@ def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:
             none if b.clock is None else b.clock,
         )
     return RolloutPlan(**tensors, greedy=True, clock=clock)
+
+
+def _in_layout_of(template: RolloutPlan, plan: RolloutPlan) -> RolloutPlan:
+    """``plan``'s values in the memory layout (strides) of ``template``'s tensors.
+
+    CPU batched matrix products round differently for differently strided operands, so a
+    world's roll-out depends on the layout of the whole batch's weights, not only on its own
+    row: a plan assembled in another way than the default path's would shift every other
+    experiment's roll-outs in the last bits.
+    """
+    out = {}
+    for f in RolloutPlan.TENSOR_FIELDS:
+        x = getattr(template, f).clone()  # clone keeps the strides of a dense tensor
+        out[f] = x.copy_(getattr(plan, f))
+    return dataclasses.replace(plan, **out)
 
 
 def _on_own_clock(plan: RolloutPlan, rows: Tensor, phase: Tensor, config: Config) -> RolloutPlan:

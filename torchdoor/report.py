@@ -93,7 +93,7 @@ def task_rows(
 
 
 MAX_CURVES = 12  # tasks drawn one by one in the figures; more are pooled (or left out of Fig. 2/4)
-EFFORT_COLUMNS = ("peak_force", "rms_force", "force_rate")
+EFFORT_COLUMNS = ("peak_force", "rms_force", "force_rate", "time_to_open")
 
 
 def _effort_quantiles(ss: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -118,7 +118,8 @@ def _median_p90(effort: dict[str, dict[str, float]], name: str) -> str:
 def markdown(rows: list[dict[str, Any]], R: int) -> str:
     head = ["robot", "task", "learned", "95 % CI", "roll-outs to learn (95 % CI)", "p90",
             "paper", "never opened", "opened, not learned", "learned, lost", "faults",
-            "peak force (N)", "RMS force (N)", "force rate (N/s)", "time"]  # fmt: skip
+            "peak force (N)", "RMS force (N)", "force rate (N/s)", "time to open (s)",
+            "time"]  # fmt: skip
     cells = []
     for r in rows:
         lo, hi = r["learned_ci95"]
