@@ -28,7 +28,7 @@ learner:
   refine_with_controller: true  # once a policy works, keep exploring with the controller (false: the policy and its noise alone)
   refine_accept: works  # what replaces a working policy: one that works too ("cheaper": that works at no higher cost)
   refine: pi2           # a working policy's next candidate: the PI² update ("shrink": itself, its wrench scaled by refine_shrink)
-  refine_shrink: 0.85   # the first factor of "shrink"; a factor that fails to open is tried again as its square root
+  refine_shrink: 0.85   # the first factor of "shrink": squared after an accepted try (at least 0.5), its square root after a refused one
   refine_max_time: 0.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)

@@ -37,12 +37,14 @@ def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Pat
     for fig in ("fig2_terminal_cost.png", "fig4_force_profiles.png"):
         assert (out / fig).stat().st_size > 1000
     # the force columns: the final greedy roll-outs' figures, one value per experiment
-    assert "peak force (N)" in table
+    assert "peak force (N)" in table and "time to open (s)" in table
     # the median of both experiments' peak grip force (two values: their mean), from the trials
     peaks = [json.loads((t / "summary.json").read_text())["peak_force"][0] for t in trials]
     effort = row["final_greedy_effort"]
     assert effort["peak_force"]["median"] == pytest.approx(sum(peaks) / 2)
     assert 0.0 < effort["peak_force"]["median"] <= effort["peak_force"]["p90"] <= max(peaks)
+    # the final greedy roll-outs' time to open, s (the episode's length where one did not)
+    assert 0.0 < effort["time_to_open"]["median"] <= 6.0
     # the commanded wrench is capped at f_max = 40 N (the grip's force is not: the arm's own
     # inertia and damping act there too)
     assert effort["commanded_peak_force"]["p90"] <= 40.0 + 1e-3
