@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 import torch
@@ -51,15 +52,18 @@ def test_refinement_leaves_the_search_bit_identical(tmp_path: Path) -> None:
         assert all(0 < f <= 40.0 + 1e-3 for f in effort["commanded_peak_force"])
 
 
-@pytest.mark.slow
-def test_a_gentle_run_resumes_exactly(tmp_path: Path) -> None:
-    """The sampler's stored force costs and the repricing at an experiment's first success
-    survive a checkpoint: 2 roll-outs then resumed to 4 equals 4 straight."""
-    sets = [x for s in GENTLE for x in ("--set", s)]
+def _straight_equals_resumed(
+    tmp_path: Path, settings: list[str], cut: int, total: int, at_cut: Any = None
+) -> None:
+    """``total`` roll-outs straight equal ``cut`` roll-outs resumed to ``total`` (summary and
+    policy weights), 2 experiments, seed 1, in-process; ``at_cut(checkpoint)`` checks the cut."""
+    sets = [x for s in settings for x in ("--set", s)]
     common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress", *sets]
-    assert main([*common, "--rollouts", "4", "--logdir", str(tmp_path / "straight")]) == 0
-    assert main([*common, "--rollouts", "2", "--logdir", str(tmp_path / "cut")]) == 0
-    resume = ["--resume", str(tmp_path / "cut"), "--rollouts", "4", "--workers", "0"]
+    assert main([*common, "--rollouts", str(total), "--logdir", str(tmp_path / "straight")]) == 0
+    assert main([*common, "--rollouts", str(cut), "--logdir", str(tmp_path / "cut")]) == 0
+    if at_cut is not None:
+        at_cut(torch.load(tmp_path / "cut" / "checkpoint.pt", weights_only=False)["learner"])
+    resume = ["--resume", str(tmp_path / "cut"), "--rollouts", str(total), "--workers", "0"]
     assert main([*resume, "--no-progress"]) == 0
     a = json.loads((tmp_path / "straight" / "summary.json").read_text())
     b = json.loads((tmp_path / "cut" / "summary.json").read_text())
@@ -69,6 +73,13 @@ def test_a_gentle_run_resumes_exactly(tmp_path: Path) -> None:
     wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
     wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
     assert torch.equal(wa, wb)
+
+
+@pytest.mark.slow
+def test_a_gentle_run_resumes_exactly(tmp_path: Path) -> None:
+    """The sampler's stored force costs and the repricing at an experiment's first success
+    survive a checkpoint: 2 roll-outs then resumed to 4 equals 4 straight."""
+    _straight_equals_resumed(tmp_path, GENTLE, 2, 4)
 
 
 SHRINK = ["learner.refine=shrink", "learner.refine_max_time=4.0"]
@@ -121,19 +132,8 @@ def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> Non
 @pytest.mark.slow
 def test_a_shrinking_run_resumes_exactly(tmp_path: Path) -> None:
     """The factor of each experiment's next shrunk candidate survives a checkpoint."""
-    sets = [x for s in SHRINK for x in ("--set", s)]
-    common = ["--experiments", "2", "--workers", "0", "--seed", "1", "--no-progress", *sets]
-    assert main([*common, "--rollouts", "6", "--logdir", str(tmp_path / "straight")]) == 0
-    assert main([*common, "--rollouts", "3", "--logdir", str(tmp_path / "cut")]) == 0
-    ckpt = torch.load(tmp_path / "cut" / "checkpoint.pt", weights_only=False)["learner"]
-    assert (ckpt["refine_scale"] != 0.85).any(), "no factor moved before the cut"
-    resume = ["--resume", str(tmp_path / "cut"), "--rollouts", "6", "--workers", "0"]
-    assert main([*resume, "--no-progress"]) == 0
-    a = json.loads((tmp_path / "straight" / "summary.json").read_text())
-    b = json.loads((tmp_path / "cut" / "summary.json").read_text())
-    a.pop("wall_time_s")
-    b.pop("wall_time_s")
-    assert a == b
-    wa = torch.load(tmp_path / "straight" / "policy.pt", weights_only=True)["weights"]
-    wb = torch.load(tmp_path / "cut" / "policy.pt", weights_only=True)["weights"]
-    assert torch.equal(wa, wb)
+
+    def moved(ckpt: dict[str, Any]) -> None:
+        assert (ckpt["refine_scale"] != 0.85).any(), "no factor moved before the cut"
+
+    _straight_equals_resumed(tmp_path, SHRINK, 3, 6, at_cut=moved)
