@@ -68,6 +68,51 @@ def test_doubles_cross_the_plugin_arguments_exactly() -> None:
     assert np.array_equal(back, values) and np.signbit(back[-1])
 
 
+def test_the_mailbox_reads_what_pybullets_own_calls_read() -> None:
+    """After stepping with a law, the plugin's READ (one command, :meth:`World.after_step`)
+    gives the values of the Python path's separate calls bit for bit (getJointStates,
+    getLinkState with forward kinematics, getConstraintState, the latch), and the mailbox's
+    q, qdot at the start of the last step are those getJointStates read there."""
+    w = World(load_task("cabinet_door"), PhysicsSettings(inner_loop="plugin"))
+    try:
+        w.reset()
+        D = np.asarray(w.robot_spec.joint_damping)
+        bias, gain = inner_loop_law(np.full((1, 7), 0.5), D)
+        step_worlds([w], 4, bias, gain, None)
+        got = w.after_step()
+        o, h, _, _ = w.mechanism.joint_positions()
+        q, qd = w.joint_state()
+        want = np.array([o, h, *w.robot.tool_pose()[0], *w.mechanism.grip_pose()[0], *q, *qd,
+                         *w.grip_wrench(), float(w.mechanism.latched)])  # fmt: skip
+        assert got.shape == (15 + 2 * 7,) and np.array_equal(got, want)
+        assert np.any(got[-7:-1] != 0)  # the grasp carries a load
+        # the state at the start of the last of the 4 steps, against a Python-path twin
+        twin = World(load_task("cabinet_door"), PhysicsSettings(inner_loop="python"))
+        try:
+            twin.reset()
+            q_start, qd_start = step_worlds([twin], 4, bias, gain, None)
+            assert np.array_equal(w._box.pre_q, q_start[0])
+            assert np.array_equal(w._box.pre_qd, qd_start[0])
+        finally:
+            twin.close()
+    finally:
+        w.close()
+
+
+def test_the_plugin_refuses_a_short_mailbox_and_reads_without_one() -> None:
+    w = World(load_task("door"), PhysicsSettings(inner_loop="plugin"))
+    try:
+        n = len(w.robot.joints)
+        short = np.zeros(stepplugin.box_doubles(n) - 1)
+        address = np.array([short.ctypes.data], dtype=np.uint64).view(np.int32).tolist()
+        assert stepplugin.command(w.client, w.plugin, [stepplugin.BOX, *address, short.size]) < 0
+        assert stepplugin.command(w.client, w.plugin, [stepplugin.BOX, 0, 0, 0]) == 0  # dropped
+        assert stepplugin.command(w.client, w.plugin, [stepplugin.READ, 0, 1, -1]) < 0
+        assert stepplugin.command(w.client, w.plugin, [stepplugin.LAW, 5]) < 0
+    finally:
+        w.close()
+
+
 def _rollouts(task: str, robot: str, inner_loop: str, seed: int) -> object:
     cfg = load_config(overrides=[f"physics.inner_loop={inner_loop}", "rollout.episode_length=3.0"])
     spec, t = load_robot(robot), load_task(task)

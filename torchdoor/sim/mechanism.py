@@ -13,6 +13,7 @@ import hashlib
 import math
 import os
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -305,5 +306,12 @@ class Mechanism:
         ls = pb.getLinkState(
             self.body, self.grip_link, computeForwardKinematics=True, physicsClientId=self.client
         )
-        pos, orn = pb.multiplyTransforms(ls[4], ls[5], self.task.grasp.grip, [0, 0, 0, 1])
+        return self.grip_from_link(ls[4], ls[5])
+
+    def grip_from_link(
+        self, pos: Sequence[float], orn: Sequence[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The grip point's pose (3,) m, (4,) xyzw from its link's frame ``pos`` (3,), ``orn``
+        (4,) xyzw (world frame; PyBullet's ``multiplyTransforms``, as :meth:`grip_pose`)."""
+        pos, orn = pb.multiplyTransforms(pos, orn, self.task.grasp.grip, [0, 0, 0, 1])
         return np.asarray(pos), np.asarray(orn)

@@ -165,8 +165,9 @@ def run_rollouts(
     grasp_err = np.zeros(K, dtype=np.float32)
     active = np.ones(K, dtype=bool)
     n_outer = T * opl
-    q = np.zeros((K, robot.N_JOINTS))
-    qd = np.zeros((K, robot.N_JOINTS))
+    n_j = robot.N_JOINTS
+    q = np.zeros((K, n_j))
+    qd = np.zeros((K, n_j))
     for i, w in enumerate(worlds):
         q[i], qd[i] = w.joint_state()
     applied: torch.Tensor | None = None
@@ -205,16 +206,13 @@ def run_rollouts(
             run = [worlds[i] for i in idx]
             step_worlds(run, rollout.inner_per_outer, bias, gain, guard)
 
-            # state after this outer step, for success and fault checks
-            mech = np.array([w.mechanism.joint_positions()[:2] for w in run])  # (n, 2)
-            tool = np.array([w.robot.tool_pose()[0] for w in run])
-            errs = np.linalg.norm(
-                tool - np.array([w.mechanism.grip_pose()[0] for w in run]), axis=1
-            )
-            for i, w in zip(idx, run, strict=True):
-                q[i], qd[i] = w.joint_state()
-            grip_acc[idx] += np.array([w.grip_wrench() for w in run])
-            opening, handle = mech[:, 0], mech[:, 1]
+            # state after this outer step, for success and fault checks (World.after_step)
+            after = np.array([w.after_step() for w in run])  # (len(idx), 15 + 2 n)
+            tool = after[:, 2:5]
+            errs = np.linalg.norm(tool - after[:, 5:8], axis=1)
+            q[idx], qd[idx] = after[:, 8 : 8 + n_j], after[:, 8 + n_j : 8 + 2 * n_j]
+            grip_acc[idx] += after[:, 8 + 2 * n_j : 14 + 2 * n_j]
+            opening, handle = after[:, 0], after[:, 1]
             qi, qdi = q[idx], qd[idx]
             max_open[idx] = np.fmax(max_open[idx], opening)  # a NaN never replaces a value
             grasp_err[idx] = np.fmax(grasp_err[idx], errs)
@@ -238,7 +236,7 @@ def run_rollouts(
                 rec["phase"][rows, k] = s_a[rows].numpy()
                 rec["opening"][rows, k] = _finite_or_zero(opening[write])
                 rec["handle"][rows, k] = _finite_or_zero(handle[write])
-                rec["latched"][rows, k] = [worlds[i].mechanism.latched for i in rows]
+                rec["latched"][rows, k] = after[write, -1] != 0.0
                 rec["tool_pos"][rows, k] = np.nan_to_num(tool[write])
                 grip = grip_acc[rows] / ((step % opl) + 1)
                 rec["grip_wrench"][rows, k] = np.nan_to_num(grip, posinf=0.0, neginf=0.0)

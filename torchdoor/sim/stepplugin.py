@@ -5,9 +5,11 @@ where a C++ compiler is found). Loaded into a world's client, its pre-tick callb
 :func:`torchdoor.sim.world.step_worlds` and :meth:`torchdoor.sim.mechanism.Mechanism.pre_step`
 do in Python, before every simulation step: the affine torque law of the inner loop (1)-(2) with
 gravity compensation, the speed guard and the torque limits, the mechanism's springs and latch.
-Python sends the law once per outer step (:func:`send_law`) and then only calls
-``stepSimulation``. The arithmetic is numpy's in numpy's order: the two paths give the same
-roll-outs bit for bit (``tests/test_stepplugin.py``).
+Python writes the law once per outer step into a mailbox the plugin reads (:class:`Mailbox`, a
+numpy array shared with the physics server, which runs in this process), then only calls
+``stepSimulation``, and reads the state after the step back from the mailbox with one command
+(:meth:`torchdoor.sim.world.World.after_step`). The arithmetic is numpy's in numpy's order: the
+two paths give the same roll-outs bit for bit (``tests/test_stepplugin.py``).
 
 ``PhysicsSettings.inner_loop`` chooses: ``auto`` (the plugin where it loads, the Python loop
 otherwise, said once), ``plugin`` (an error where it does not load), ``python``.
@@ -27,7 +29,7 @@ import pybullet as pb
 log = logging.getLogger(__name__)
 
 POSTFIX = "_torchdoor_step"
-ARM, MECHANISM, LAW, LATCH, QUERY, OFF, LIMITS = 1, 2, 3, 4, 5, 6, 7
+ARM, MECHANISM, LAW, LATCH, QUERY, OFF, LIMITS, BOX, READ = 1, 2, 3, 4, 5, 6, 7, 8, 9
 MAX_INTS = 128  # PyBullet's B3_MAX_PLUGIN_ARG_SIZE
 _said: set[str] = set()
 
@@ -92,15 +94,36 @@ def command(client: int, plugin: int, ints: list[int]) -> int:
     return pb.executePluginCommand(plugin, "", ints, [], client)
 
 
-class LawSender:
-    """Sends one world's inner-loop law to its plugin (:meth:`send`): the rows of the affine
-    law every outer step, the guard and the torque limits only when they change."""
+def box_doubles(n: int) -> int:
+    """Length of the mailbox of an arm of ``n`` joints (``BOX_DOUBLES`` of the plugin)."""
+    return 2 * n * n + 5 * n + 19
 
-    def __init__(self, client: int, plugin: int) -> None:
-        self.client, self.plugin = client, plugin
+
+class Mailbox:
+    """One world's exchange with its plugin: a numpy array of doubles the plugin reads the law
+    from and writes the state into (layout in ``torchdoor_step.cpp``). PyBullet's physics
+    server runs in this process (DIRECT or GUI), so the plugin takes the array's address once;
+    this object keeps the array alive for as long as the client lives.
+
+    Args:
+        client, plugin: the world's client and its loaded plugin (the arm already set).
+        n: the arm's joints.
+    """
+
+    def __init__(self, client: int, plugin: int, n: int) -> None:
+        self.client, self.plugin, self.n = client, plugin, n
         self._limits: tuple | None = None
+        self.array = np.zeros(box_doubles(n))
+        p = n + 2 * n * n
+        self._bias = self.array[:n]
+        self._gain = self.array[n:p].reshape(n, 2 * n)
+        self.pre_q, self.pre_qd = self.array[p : p + n], self.array[p + n : p + 2 * n]
+        self.after = self.array[p + 2 * n :]  # what READ writes
+        address = np.array([self.array.ctypes.data], dtype=np.uint64).view(np.int32).tolist()
+        if command(client, plugin, [BOX, *address, self.array.size]) < 0:
+            raise PluginError("the step plugin refused the mailbox")
 
-    def send(
+    def send_law(
         self,
         bias: np.ndarray,
         gain: np.ndarray,
@@ -109,8 +132,9 @@ class LawSender:
         steps: int,
     ) -> None:
         """The law for the next ``steps`` ticks: ``bias`` (n,) N m, ``gain`` (n, 2n), the speed
-        guard ``(onset (n,), damping (n,))`` or None, torque limits ``limit`` (n,) N m."""
-        n = bias.shape[0]
+        guard ``(onset (n,), damping (n,))`` or None, torque limits ``limit`` (n,) N m (the
+        guard and the limits are sent only when they change)."""
+        n = self.n
         onset, damping = guard if guard is not None else (np.zeros(n), np.zeros(n))
         key = (guard is not None, *np.concatenate([onset, damping, limit]).tolist())
         if key != self._limits:
@@ -119,13 +143,29 @@ class LawSender:
             if command(self.client, self.plugin, ints) < 0:
                 raise PluginError("the step plugin refused the guard and torque limits")
             self._limits = key
-        rows = np.concatenate([bias[:, None], gain], axis=1)  # (n, 1 + 2n)
-        chunk = max(1, (MAX_INTS - 4) // (2 * rows.shape[1]))
-        for first in range(0, n, chunk):
-            part = rows[first : first + chunk]
-            ints = [LAW, first, part.shape[0], steps, *as_ints(part.ravel())]
-            if command(self.client, self.plugin, ints) < 0:
-                raise PluginError(f"the step plugin refused the law (rows {first}..)")
+        self._bias[:] = bias
+        self._gain[:] = gain
+        if command(self.client, self.plugin, [LAW, steps]) < 0:
+            raise PluginError("the step plugin refused the law")
+
+    def read(self, tool_link: int, grip_link: int, constraint: int | None) -> np.ndarray:
+        """The state after the latest step (a view into the mailbox, overwritten by the next
+        read): opening and handle joint positions (2), the tool link's frame origin (3), the
+        grip link's frame origin (3) and quaternion xyzw (4), world frame, the arm's q (n) and
+        qdot (n), the grasp constraint's reaction (6; zeros without one), the latch (1)."""
+        ints = [READ, tool_link, grip_link, -1 if constraint is None else constraint]
+        if command(self.client, self.plugin, ints) < 0:
+            raise PluginError("the step plugin could not read the state")
+        return self.after
 
 
-__all__ = ["POSTFIX", "LawSender", "PluginError", "as_ints", "command", "load", "plugin_path"]
+__all__ = [
+    "POSTFIX",
+    "Mailbox",
+    "PluginError",
+    "as_ints",
+    "box_doubles",
+    "command",
+    "load",
+    "plugin_path",
+]

@@ -135,7 +135,7 @@ class World:
             if stepplugin.command(self.client, self.plugin, arm) < 0:
                 raise stepplugin.PluginError("the step plugin refused the arm")
             self.mechanism.use_plugin(self.plugin)
-            self._law = stepplugin.LawSender(self.client, self.plugin)
+            self._box = stepplugin.Mailbox(self.client, self.plugin, len(self.robot.joints))
         self.constraint = None
         # what every physics step needs, bound once (the step runs ~10^5 times per roll-out)
         self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
@@ -321,6 +321,25 @@ class World:
         f = pb.getConstraintState(self.constraint, physicsClientId=self.client)
         return tuple(-x for x in f)
 
+    def after_step(self) -> np.ndarray:
+        """The state the roll-out checks after an outer step, one row (15 + 2n,): the
+        mechanism's opening and handle (2), the tool point (3) and the grip point (3) in the
+        world frame (m), the arm's q (n) rad and qdot (n) rad/s, :meth:`grip_wrench` (6), and
+        whether the latch holds (1: 1.0 or 0.0). With the plugin, one command reads it all
+        (the same values as the separate calls of the Python path)."""
+        if self.plugin is None:
+            o, h, _, _ = self.mechanism.joint_positions()
+            tool, _ = self.robot.tool_pose()
+            grip, _ = self.mechanism.grip_pose()
+            q, qd = self.joint_state()
+            return np.array([o, h, *tool, *grip, *q, *qd, *self.grip_wrench(),
+                             float(self.mechanism.latched)])  # fmt: skip
+        a = self._box.read(self.robot.tool_link, self.mechanism.grip_link, self.constraint)
+        n = len(self.robot.joints)
+        grip, _ = self.mechanism.grip_from_link(a[5:8], a[8:12])
+        wrench = -a[12 + 2 * n : 18 + 2 * n] if self.constraint is not None else np.zeros(6)
+        return np.concatenate([a[0:5], grip, a[12 : 12 + 2 * n], wrench, a[18 + 2 * n :]])
+
     def grasp_error(self) -> float:
         """Distance (m) between the tool and the grip point: grasp slip."""
         tool, _ = self.robot.tool_pose()
@@ -473,14 +492,13 @@ def _step_worlds_in_pybullet(
     q, qd = np.empty((len(worlds), n)), np.empty((len(worlds), n))
     step = pb.stepSimulation
     for i, w in enumerate(worlds):
-        w._law.send(bias[i], gain[i], guard, w.robot.torque_limits, n_steps)
+        box = w._box
+        box.send_law(bias[i], gain[i], guard, w.robot.torque_limits, n_steps)
         c, dt = w.client, w._dt
-        for _ in range(n_steps - 1):
+        for _ in range(n_steps):
             step(c)
             w.time += dt
-        q[i], qd[i] = w.joint_state()  # at the start of the last step, as the Python loop
-        step(c)
-        w.time += dt
+        q[i], qd[i] = box.pre_q, box.pre_qd  # at the start of the last step, as the Python loop
     return q, qd
 
 

@@ -10,10 +10,25 @@
 //              relatch_below (joint limits switched at run time).
 //
 // Python sets the affine law (bias, gain), the guard and the torque limits once per outer step
-// (executePluginCommand) and then only calls stepSimulation. The arithmetic is numpy's, in
-// numpy's order (the products summed pairwise, 8-way unrolled, as numpy's reduction of a
-// contiguous row does), so a roll-out is the same bit for bit on either path; compile with
-// -ffp-contract=off (no fused multiply-add).
+// and then only calls stepSimulation. The arithmetic is numpy's, in numpy's order (the products
+// summed pairwise, 8-way unrolled, as numpy's reduction of a contiguous row does), so a roll-out
+// is the same bit for bit on either path; compile with -ffp-contract=off (no fused multiply-add).
+//
+// The law and the state travel through a mailbox: a numpy array of doubles that Python owns and
+// hands over once (BOX; the physics server runs in Python's process, DIRECT or GUI), laid out
+// for an arm of n joints as
+//   [0, n)              bias           (Python writes; LAW copies it)
+//   [n, n + 2n^2)       gain (n, 2n), row-major
+//   P = n + 2n^2:
+//   [P, P + 2n)         q, qdot read at the start of the latest tick the law acted in
+//   R = P + 2n (READ writes):
+//   R + 0, 1            the mechanism's opening and handle joint positions
+//   R + 2 .. 4          the tool link's frame origin (forward kinematics), world frame
+//   R + 5 .. 11         the grip link's frame origin and quaternion (xyzw)
+//   R + 12 ..           q (n), qdot (n) now
+//   then                the grasp constraint's reaction forces (6), the latch state (1)
+// (BOX_DOUBLES(n) in all). Every value is the one PyBullet's own calls would return
+// (getJointStates, getLinkState(computeForwardKinematics=True), getConstraintState).
 //
 // Commands, all in the integer arguments: PyBullet passes a plugin's float arguments as float32,
 // so every double travels as the two int32 halves of its bits (D(...) below: 2 ints each).
@@ -21,16 +36,20 @@
 //   2 MECHANISM  [2, body, opening joint, handle joint, n springs, spring joints...,
 //                 latch enabled, D(k...), D(rest...), D(threshold, relatch_below, play,
 //                 opening lower, opening upper)]
-//   3 LAW        [3, first row, rows, steps, D(per row: bias, gain (2n))]: the law acts for
-//                the next ``steps`` ticks only (a stepSimulation Python makes beyond them, say
-//                to flush a command, steps the bare world as the Python path does)
+//   3 LAW        [3, steps]: the law in the mailbox acts for the next ``steps`` ticks only (a
+//                stepSimulation Python makes beyond them, say to flush a command, steps the
+//                bare world as the Python path does)
 //   4 LATCH      [4, latched, enabled]: the state Python's reset left the latch in
 //   5 QUERY      returns 1 if latched, 0 if not (the mechanism's latch state for Python)
 //   6 OFF        the inner loop stops acting (the arm's torques are Python's again)
 //   7 LIMITS     [7, guard on, D(onset (n), guard damping (n), torque limit (n))]
+//   8 BOX        [8, address low, address high, doubles]: the mailbox (after ARM; 0, 0 drops it)
+//   9 READ       [9, tool link, grip link, grasp constraint or -1]: the state after a step into
+//                the mailbox (a mechanism must be set)
 // Every command returns 0 on success (5: the state), -1 on a malformed one.
 
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "PhysicsClientC_API.h"
@@ -38,6 +57,7 @@
 #include "plugins/b3PluginContext.h"
 
 #define MAX_JOINTS 16
+#define BOX_DOUBLES(n) (2 * (n) * (n) + 5 * (n) + 19)
 
 struct Arm
 {
@@ -70,6 +90,7 @@ struct State
 {
 	int active;
 	int remaining;  // ticks the current law still acts for
+	double* box;    // the mailbox (Python's array), or 0
 	struct Arm arm;
 	int has_latch;
 	struct Latch latch;
@@ -150,7 +171,7 @@ static void set_limits(b3PhysicsClientHandle c, const struct Latch* l, double lo
 	b3SubmitClientCommandAndWaitStatus(c, cmd);
 }
 
-static void arm_step(b3PhysicsClientHandle c, struct Arm* a)
+static void arm_step(b3PhysicsClientHandle c, struct Arm* a, double* box)
 {
 	const int n = a->n;
 	double x[3 * MAX_JOINTS];  // [q; qdot; g(q)], as Python's row
@@ -163,6 +184,7 @@ static void arm_step(b3PhysicsClientHandle c, struct Arm* a)
 		x[j] = s.m_jointPosition;
 		x[n + j] = s.m_jointVelocity;
 	}
+	if (box) memcpy(box + n + 2 * n * n, x, 2 * n * sizeof(double));
 	double zeros[MAX_JOINTS] = {0};
 	b3SharedMemoryCommandHandle id =
 		b3CalculateInverseDynamicsCommandInit2(c, a->body, x, n, zeros, zeros, n);
@@ -236,6 +258,56 @@ static void latch_step(b3PhysicsClientHandle c, struct Latch* l)
 	}
 }
 
+// a link's URDF frame (world), as getLinkState(body, link, computeForwardKinematics=True)
+static int link_frame(b3PhysicsClientHandle c, int body, int link, double* pos, double* orn)
+{
+	b3SharedMemoryCommandHandle cmd = b3RequestActualStateCommandInit(c, body);
+	b3RequestActualStateCommandComputeForwardKinematics(cmd, 1);
+	b3SharedMemoryStatusHandle st = b3SubmitClientCommandAndWaitStatus(c, cmd);
+	struct b3LinkState ls;
+	if (b3GetStatusType(st) != CMD_ACTUAL_STATE_UPDATE_COMPLETED || !b3GetLinkState(c, st, link, &ls))
+		return -1;
+	memcpy(pos, ls.m_worldLinkFramePosition, 3 * sizeof(double));
+	if (orn) memcpy(orn, ls.m_worldLinkFrameOrientation, 4 * sizeof(double));
+	return 0;
+}
+
+// READ: the state after a step, in the order Python reads it (mechanism joints, tool, grip,
+// arm joints, grasp reaction)
+static int read_state(b3PhysicsClientHandle c, struct State* s, int tool_link, int grip_link,
+					  int constraint)
+{
+	const int n = s->arm.n;
+	double* r = s->box + n + 2 * n * n + 2 * n;
+	b3SharedMemoryStatusHandle st =
+		b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, s->latch.body));
+	struct b3JointSensorState js;
+	if (!b3GetJointState(c, st, s->latch.opening, &js)) return -1;
+	r[0] = js.m_jointPosition;
+	if (!b3GetJointState(c, st, s->latch.handle, &js)) return -1;
+	r[1] = js.m_jointPosition;
+	if (link_frame(c, s->arm.body, tool_link, r + 2, 0) < 0) return -1;
+	if (link_frame(c, s->latch.body, grip_link, r + 5, r + 8) < 0) return -1;
+	st = b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, s->arm.body));
+	for (int j = 0; j < n; j++)
+	{
+		if (!b3GetJointState(c, st, s->arm.joints[j], &js)) return -1;
+		r[12 + j] = js.m_jointPosition;
+		r[12 + n + j] = js.m_jointVelocity;
+	}
+	double* f = r + 12 + 2 * n;
+	memset(f, 0, 6 * sizeof(double));
+	if (constraint >= 0)
+	{
+		st = b3SubmitClientCommandAndWaitStatus(c, b3InitGetUserConstraintStateCommand(c, constraint));
+		struct b3UserConstraintState cs;
+		if (!b3GetStatusUserConstraintState(st, &cs)) return -1;
+		for (int k = 0; k < cs.m_numDofs && k < 6; k++) f[k] = cs.m_appliedConstraintForces[k];
+	}
+	f[6] = s->latch.latched;
+	return 0;
+}
+
 extern "C"
 {
 	B3_SHARED_API int initPlugin_torchdoor_step(struct b3PluginContext* context)
@@ -258,7 +330,7 @@ extern "C"
 		if (!s || !s->active || !s->arm.has_law || s->remaining <= 0) return 0;
 		s->remaining--;
 		// the order of Python's step: the arm's torques, then the mechanism's springs and latch
-		arm_step(context->m_physClient, &s->arm);
+		arm_step(context->m_physClient, &s->arm, s->box);
 		if (s->has_latch) latch_step(context->m_physClient, &s->latch);
 		return 0;
 	}
@@ -326,23 +398,16 @@ extern "C"
 			}
 			case 3:  // LAW
 			{
-				int n = s->arm.n, per = 2 * n + 1;
-				if (args->m_numInts < 4 || n < 1) return -1;
-				int first = args->m_ints[1], rows = args->m_ints[2];
-				if (first < 0 || rows < 1 || first + rows > n || args->m_numInts != 4 + 2 * rows * per)
-					return -1;
-				for (int r = 0; r < rows; r++)
+				int n = s->arm.n;
+				if (args->m_numInts != 2 || n < 1 || !s->box) return -1;
+				const double* box = s->box;
+				for (int i = 0; i < n; i++)
 				{
-					const int* f = args->m_ints + 4 + 2 * r * per;
-					int i = first + r;
-					s->arm.bias[i] = D(f);
-					for (int j = 0; j < 2 * n; j++) s->arm.gain[i][j] = D(f + 2 * (1 + j));
+					s->arm.bias[i] = box[i];
+					memcpy(s->arm.gain[i], box + n + 2 * n * i, 2 * n * sizeof(double));
 				}
-				if (first + rows == n)
-				{
-					s->arm.has_law = 1;
-					s->remaining = args->m_ints[3];
-				}
+				s->arm.has_law = 1;
+				s->remaining = args->m_ints[1];
 				s->active = 1;
 				return 0;
 			}
@@ -369,6 +434,24 @@ extern "C"
 			}
 			case 5:  // QUERY
 				return s->latch.latched;
+			case 8:  // BOX
+			{
+				int n = s->arm.n;
+				if (args->m_numInts != 4 || n < 1) return -1;
+				unsigned long long lo = (unsigned int)args->m_ints[1];
+				unsigned long long hi = (unsigned int)args->m_ints[2];
+				if (!lo && !hi)
+				{
+					s->box = 0;
+					return 0;
+				}
+				if (args->m_ints[3] < BOX_DOUBLES(n)) return -1;
+				s->box = (double*)(uintptr_t)(lo | (hi << 32));
+				return 0;
+			}
+			case 9:  // READ
+				if (args->m_numInts != 4 || !s->box || !s->has_latch) return -1;
+				return read_state(c, s, args->m_ints[1], args->m_ints[2], args->m_ints[3]);
 			case 6:  // OFF
 				s->active = 0;
 				return 0;
