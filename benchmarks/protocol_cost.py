@@ -12,6 +12,12 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
     python benchmarks/protocol_cost.py --robot panda         # another arm
     python benchmarks/protocol_cost.py --set physics.inner_loop=python  # the Python inner loop
     python benchmarks/protocol_cost.py --keep /tmp/records  # keep the learning records too
+    python benchmarks/protocol_cost.py --paths python plugin --repeats 2  # the two inner loops
+
+With ``--paths A B`` it times the protocol on each inner-loop path (``physics.inner_loop``) side
+by side in one run: every task on its own, the paths in turn (A B, then B A for the next task or
+repeat, so that a drift of the machine falls on both), and prints per task the wall time of each
+path, their ratio (A / B) and whether the learning records agree.
 """
 
 from __future__ import annotations
@@ -71,29 +77,18 @@ def tree_memory(root: int) -> int:
     return total
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--tasks", nargs="+", default=FIVE)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("-e", "--experiments", type=int, default=20)
-    ap.add_argument("-r", "--rollouts", type=int, default=20)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
-    ap.add_argument(
-        "--keep", type=Path, help="write the records to this new folder (default: a temporary one)"
-    )
-    args = ap.parse_args()
-    if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
-        sys.exit(f"--keep {args.keep}: not empty (protocol.py would skip its finished records)")
-
+def run_protocol(
+    args: argparse.Namespace, tasks: list[str], sets: list[str], keep: Path | None = None
+) -> tuple[list[dict], float, int]:
+    """One ``protocol.py`` child over ``tasks`` with the ``--set`` values ``sets``: its records,
+    wall time (s) and the peak PSS of its process tree (bytes)."""
     protocol = Path(__file__).with_name("protocol.py")
-    keep = contextlib.nullcontext(str(args.keep)) if args.keep is not None else None
-    with keep or tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, str(protocol), "--tasks", *args.tasks, "--seeds", str(args.seed)]
+    folder = contextlib.nullcontext(str(keep)) if keep is not None else None
+    with folder or tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, str(protocol), "--tasks", *tasks, "--seeds", str(args.seed)]
         cmd += ["--workers", str(args.workers), "--out", out]
         cmd += ["-e", str(args.experiments), "-r", str(args.rollouts)]
-        for s in args.set:
+        for s in sets:
             cmd += ["--set", s]
         if args.robot is not None:
             cmd += ["--robot", args.robot]
@@ -114,6 +109,76 @@ def main() -> None:
         if proc.returncode != 0:
             sys.exit(f"protocol.py failed (exit {proc.returncode}):\n{log[-4000:]}")
         records = [json.loads(p.read_text()) for p in sorted(Path(out).glob("*.json"))]
+    return records, wall, peak[0]
+
+
+def _learning(record: dict) -> tuple:
+    """What must agree between the two paths: per experiment, its kind and roll-outs to learn."""
+    return tuple(record["kinds"]), tuple(record.get("rollouts_to_learn", ()))
+
+
+def compare_paths(args: argparse.Namespace) -> None:
+    """``--paths A B``: each task on both inner-loop paths, in turn, side by side."""
+    a, b = args.paths
+    rows, totals, same = [], {a: 0.0, b: 0.0}, True
+    turn = 0
+    for _ in range(args.repeats):
+        for task in args.tasks:
+            order = (a, b) if turn % 2 == 0 else (b, a)
+            turn += 1
+            walls, learned = {}, {}
+            for path in order:
+                sets = [*args.set, f"physics.inner_loop={path}"]
+                records, wall, _ = run_protocol(args, [task], sets)
+                walls[path] = wall
+                learned[path] = _learning(records[0])
+                totals[path] += wall
+            agree = learned[a] == learned[b]
+            same &= agree
+            k = sum(kind == "learned" for kind in learned[a][0])
+            rows.append((task, order, walls, k, len(learned[a][0]), agree))
+    print(
+        f"one-seed protocol on two inner-loop paths, seed {args.seed}, {args.robot or 'lwr4'}, "
+        f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, settings "
+        f"{args.set}; each cell one protocol.py process (start-up included)\n"
+    )
+    print(f"| task | order | {a} (s) | {b} (s) | {a} / {b} | learned | records agree |")
+    print("|---|---|---:|---:|---:|---|---|")
+    for task, order, walls, k, n, agree in rows:
+        print(f"| {task} | {' then '.join(order)} | {walls[a]:.1f} | {walls[b]:.1f} | "
+              f"{walls[a] / walls[b]:.2f} | {k}/{n} | {'yes' if agree else 'NO'} |")  # fmt: skip
+    print(f"\ntotal: {a} {totals[a]:.0f} s, {b} {totals[b]:.0f} s, {a} / {b} = "
+          f"{totals[a] / totals[b]:.2f}; learning records agree on every task: {same}")  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--tasks", nargs="+", default=FIVE)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("-e", "--experiments", type=int, default=20)
+    ap.add_argument("-r", "--rollouts", type=int, default=20)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
+    ap.add_argument(
+        "--keep", type=Path, help="write the records to this new folder (default: a temporary one)"
+    )
+    ap.add_argument(
+        "--paths",
+        nargs=2,
+        metavar=("A", "B"),
+        choices=["python", "plugin"],
+        help="time both inner-loop paths side by side (e.g. --paths python plugin)",
+    )
+    ap.add_argument("--repeats", type=int, default=1, help="with --paths: rounds over the tasks")
+    args = ap.parse_args()
+    if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
+        sys.exit(f"--keep {args.keep}: not empty (protocol.py would skip its finished records)")
+
+    if args.paths:
+        compare_paths(args)
+        return
+    records, wall, peak = run_protocol(args, args.tasks, args.set, args.keep)
 
     size = f"{args.experiments} x {args.rollouts}"
     arm = args.robot or "lwr4"
@@ -127,7 +192,7 @@ def main() -> None:
         k = sum(kind == "learned" for kind in r["kinds"])
         print(f"| {r['task']} | {k}/{len(r['kinds'])} | {r['wall_time_s']:.0f} s |")
     print(f"\ntotal wall time {wall:.0f} s ({wall / 60:.2f} min; budget 5 min)")
-    print(f"peak memory of the process tree (PSS) {peak[0] / 2**20:.0f} MiB (budget 2 GB)")
+    print(f"peak memory of the process tree (PSS) {peak / 2**20:.0f} MiB (budget 2 GB)")
 
 
 if __name__ == "__main__":

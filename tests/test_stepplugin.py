@@ -206,3 +206,21 @@ def test_learning_is_the_same_on_both_paths(tmp_path) -> None:  # type: ignore[n
     a, b = out["python"], out["plugin"]
     assert a.summary["terminal_cost"] == b.summary["terminal_cost"]
     assert torch.equal(a.learner.weights, b.learner.weights)
+
+
+@pytest.mark.slow
+def test_the_protocol_benchmark_times_both_paths_side_by_side() -> None:
+    """``benchmarks/protocol_cost.py --paths python plugin``: one row per task with both wall
+    times and their ratio, and the two paths' learning records agree."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).parents[1] / "benchmarks" / "protocol_cost.py"
+    cmd = [sys.executable, str(script), "--paths", "python", "plugin", "--tasks", "drawer",
+           "-e", "2", "-r", "2", "--workers", "1"]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True).stdout
+    rows = [line for line in out.splitlines() if line.startswith("| drawer |")]
+    assert len(rows) == 1 and rows[0].endswith("| yes |"), out
+    assert "python then plugin" in rows[0]
+    assert "learning records agree on every task: True" in out
