@@ -37,6 +37,24 @@ def test_trials_are_the_cartesian_product_with_stable_distinct_ids() -> None:
         plan_trials(["door"], [0], parse_grid(["learner.sigmaa=1"]), [])
 
 
+def test_a_trial_is_named_by_the_settings_it_resolves_to(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """An override that restates a default names the same trial as none; another value, or
+    an edited settings file, a new one (a rerun must never reuse a trial of other settings)."""
+    from torchdoor.learner import DEFAULT_CONFIG, load_config
+
+    default = load_config()
+    restated = f"learner.sigma2={default.learner.sigma2}"
+    (plain,) = plan_trials(["door"], [0], [], [])
+    (same,) = plan_trials(["door"], [0], [], [restated])
+    (other,) = plan_trials(["door"], [0], [], ["learner.sigma2=7"])
+    assert plain.trial_id == same.trial_id != other.trial_id
+    copy = tmp_path / "learn.yaml"
+    copy.write_text(DEFAULT_CONFIG.read_text())
+    assert plan_trials(["door"], [0], [], [], config=copy)[0].trial_id == plain.trial_id
+    copy.write_text(DEFAULT_CONFIG.read_text().replace("sigma2: ", "sigma2: 7 #", 1))
+    assert plan_trials(["door"], [0], [], [], config=copy)[0].trial_id == other.trial_id
+
+
 def test_aggregate_names_the_worst_task_per_setting() -> None:
     def result(task: str, sigma: str, rtl: list[int | None]) -> TrialResult:
         t = Trial(task, task, 0, (("learner.sigma2", sigma),))

@@ -20,7 +20,7 @@ import json
 import os
 import statistics
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +57,7 @@ class Trial:
     config_digest: str = ""  # sha1 of that file's text, so an edited file is a new trial
     robot: str = ""  # robot name or YAML path ("" = the default arm, the LWR4)
     robot_digest: str = ""  # sha1 of the robot file's text (a path), so an edit is a new trial
+    settings_digest: str = ""  # settings_digest of load_config() ("": computed when asked)
 
     @property
     def overrides(self) -> list[str]:
@@ -65,10 +66,12 @@ class Trial:
     @property
     def trial_id(self) -> str:
         """``<task>[-<robot>]-s<seed>-<hash>``: the hash names the task file, the robot, the
-        settings file and its overrides, the grid point and the protocol (experiments x
-        roll-outs). The default arm adds nothing (its trials keep the names they had)."""
-        fields: list = [self.task, self.overrides, self.experiments, self.rollouts,
-                        self.config_digest]  # fmt: skip
+        learner settings the trial resolves to (the settings file with its overrides and grid
+        point: :func:`settings_digest`, so an edit of the shipped ``learn.yaml`` is a new trial
+        and an override that restates a default is not) and the protocol (experiments x
+        roll-outs). The default arm adds nothing to the name."""
+        settings = self.settings_digest or settings_digest(self.load_config())
+        fields: list = [self.task, settings, self.experiments, self.rollouts]
         if self.robot:
             fields += [self.robot, self.robot_digest]
         key = json.dumps(fields, sort_keys=True)
@@ -134,6 +137,13 @@ def parse_grid(specs: list[str]) -> list[tuple[str, list[str]]]:
     return grid
 
 
+def settings_digest(config: Any) -> str:
+    """sha1 (12 hex digits) of a resolved learner configuration (``torchdoor.learner.Config``):
+    every setting's value, whatever file or override it came from."""
+    text = json.dumps(asdict(config), sort_keys=True, default=repr)
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
 def plan_trials(
     tasks: list[str],
     seeds: list[int],
@@ -167,10 +177,11 @@ def plan_trials(
     for point in points:
         pairs = tuple(zip(keys, point, strict=True))
         proto = (tuple(fixed), experiments, rollouts, cfg_path, digest, arm, arm_digest)
-        Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
+        config = Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
+        settings = settings_digest(config)
         for task in names:
             for seed in seeds:
-                trials.append(Trial(task, loaded[task], seed, pairs, *proto))
+                trials.append(Trial(task, loaded[task], seed, pairs, *proto, settings))
     return trials
 
 
