@@ -27,9 +27,9 @@ learner:
   elite_clock: true     # ...and that replay follows the stored roll-out's phase in time, not at the replay's distance (false = before)
   refine_with_controller: true  # once a policy works, keep exploring with the controller (false: the policy and its noise alone)
   refine_accept: works  # what replaces a working policy: one that works too ("cheaper": that works at no higher cost)
-  refine: pi2           # a working policy's next candidate: the PI² update ("shrink": itself, its wrench scaled by refine_shrink)
+  refine: shrink        # a working policy's next candidate: itself, its wrench scaled by refine_shrink ("pi2": the PI² update, the release before)
   refine_shrink: 0.85   # the first factor of "shrink": squared after an accepted try (at least 0.5), its square root after a refused one
-  refine_max_time: 0.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
+  refine_max_time: 4.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

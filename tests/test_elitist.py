@@ -46,7 +46,9 @@ class ScriptedSim:
 
 
 def _learner(elitist: bool) -> Learner:
-    cfg = load_config(overrides=[f"learner.elitist={str(elitist).lower()}", "learner.sigma2=50"])
+    # the PI² update as a working policy's candidate (refine: pi2): what elitism guards
+    elite = f"learner.elitist={str(elitist).lower()}"
+    cfg = load_config(overrides=[elite, "learner.sigma2=50", "learner.refine=pi2"])
     return Learner(cfg, 0.3, n_experiments=3, seed=0)
 
 

@@ -339,7 +339,9 @@ def test_hparams_keep_their_types(tmp_path: Path) -> None:
     from torchdoor import monitor
     from torchdoor.learn import hparams_of
 
-    config = load_config(overrides=["learner.elitist=false", "policy.n_kernels=12"])
+    config = load_config(
+        overrides=["learner.elitist=false", "learner.refine=pi2", "policy.n_kernels=12"]
+    )
     chosen = hparams_of(config)
     assert chosen["learner.elitist"] is False and chosen["policy.n_kernels"] == 12
     assert "learner.sigma2" in chosen and "learner.h" not in chosen

@@ -105,12 +105,12 @@ def test_a_plan_in_the_default_layout_keeps_its_values_and_takes_the_strides() -
 
 @pytest.mark.slow
 def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> None:
-    """``refine: shrink``: roll-outs to learn and outcomes as without it, bit for bit; the
-    experiments that refined keep a smaller copy of their first working profile, opening
-    within ``refine_max_time``, with less force."""
+    """``refine: shrink`` (the default) against ``pi2``: roll-outs to learn and outcomes the
+    same, bit for bit; the experiments that refined keep a smaller copy of their first working
+    profile, opening within ``refine_max_time``, with less force."""
     task = load_task("door")
     runs = {}
-    for name, sets in (("plain", []), ("shrink", SHRINK)):
+    for name, sets in (("plain", ["learner.refine=pi2"]), ("shrink", SHRINK)):
         cfg = load_config(overrides=["learner.rollouts=8", *sets])
         runs[name] = run(task, cfg, 4, 0, 0, tmp_path / name, progress=False, tensorboard=False)
     plain, shrink = runs["plain"].summary, runs["shrink"].summary

@@ -188,9 +188,9 @@ class LearnerConfig:
     elite_clock: bool = True
     refine_with_controller: bool = True
     refine_accept: Literal["works", "cheaper"] = "works"
-    refine: Literal["pi2", "shrink"] = "pi2"
+    refine: Literal["pi2", "shrink"] = "shrink"
     refine_shrink: float = 0.85
-    refine_max_time: float = 0.0
+    refine_max_time: float = 4.0
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
@@ -207,7 +207,11 @@ class LearnerConfig:
         require(self.greedy_every >= 1, "greedy_every", "must be >= 1")
         require(0 < self.refine_shrink < 1, "refine_shrink", "must be in (0, 1)")
         require(self.refine_max_time >= 0, "refine_max_time", "must be >= 0 (s)")
-        require(self.refine == "pi2" or self.elitist, "refine", "shrink needs elitist: true")
+        require(
+            self.refine == "pi2" or self.elitist,
+            "refine",
+            "shrink needs elitist: true (with elitist: false, set refine: pi2 too)",
+        )
 
 
 @dataclass(frozen=True)
