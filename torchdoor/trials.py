@@ -54,7 +54,6 @@ class Trial:
     experiments: int = 20
     rollouts: int = 20
     config: str = ""  # learner settings YAML ("" = the shipped learn.yaml)
-    config_digest: str = ""  # sha1 of that file's text, so an edited file is a new trial
     robot: str = ""  # robot name or YAML path ("" = the default arm, the LWR4)
     robot_digest: str = ""  # sha1 of the robot file's text (a path), so an edit is a new trial
     settings_digest: str = ""  # settings_digest of load_config() ("": computed when asked)
@@ -163,10 +162,7 @@ def plan_trials(
 
     names = [str(t) for t in expand_tasks(tasks)]
     loaded = {t: load_task(t).name for t in names}
-    cfg_path, digest = "", ""
-    if config is not None:
-        cfg_path = str(config)
-        digest = _digest(config)
+    cfg_path = "" if config is None else str(config)
     arm, arm_digest = "", ""
     if robot is not None and str(robot) != DEFAULT_ROBOT:
         load_robot(robot)  # checks the file against its URDF, now
@@ -176,9 +172,9 @@ def plan_trials(
     trials = []
     for point in points:
         pairs = tuple(zip(keys, point, strict=True))
-        proto = (tuple(fixed), experiments, rollouts, cfg_path, digest, arm, arm_digest)
-        config = Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
-        settings = settings_digest(config)
+        proto = (tuple(fixed), experiments, rollouts, cfg_path, arm, arm_digest)
+        resolved = Trial("", "", 0, pairs, *proto).load_config()  # validates every key and value
+        settings = settings_digest(resolved)
         for task in names:
             for seed in seeds:
                 trials.append(Trial(task, loaded[task], seed, pairs, *proto, settings))

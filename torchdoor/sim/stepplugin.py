@@ -30,7 +30,6 @@ log = logging.getLogger(__name__)
 
 POSTFIX = "_torchdoor_step"
 ARM, MECHANISM, LAW, LATCH, QUERY, OFF, LIMITS, BOX, READ = 1, 2, 3, 4, 5, 6, 7, 8, 9
-MAX_INTS = 128  # PyBullet's B3_MAX_PLUGIN_ARG_SIZE
 _said: set[str] = set()
 
 
