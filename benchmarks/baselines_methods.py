@@ -13,8 +13,8 @@ returns a :class:`SeedResult` with
 Methods:
 
 ``torchdoor``
-    :class:`torchdoor.learner.Learner` with ``configs/learn.yaml`` (the reference row); a greedy
-    roll-out after every roll-out.
+    :class:`torchdoor.training.algorithm.Learner` with ``configs/learn.yaml`` (the reference row);
+    a greedy roll-out after every roll-out.
 ``pi2_no_controller``
     the same learner and RBF force policy with ``policy.explore_with_controller=false``: PI²
     explores with weight noise only, no compliant controller.
@@ -27,7 +27,7 @@ Methods:
     :func:`torchdoor.costs.rollout_costs`; a generation (plus its mean, the evaluation) runs as
     one batched plan.
 ``sac``, ``ppo``
-    stable-baselines3 on :class:`torchdoor.envs.DoorEnv` (force action rescaled to [-1, 1],
+    stable-baselines3 on :class:`torchdoor.apps.envs.DoorEnv` (force action rescaled to [-1, 1],
     observation without mechanism state, the same costs as rewards), deterministic evaluation
     every ``eval_every`` training episodes.
 """
@@ -44,11 +44,13 @@ from typing import Any
 import numpy as np
 import torch
 
-from torchdoor.learner import DEFAULT_CONFIG, Config, Learner, load_config
-from torchdoor.sim.batched import BatchedSimulator, SimSetup
-from torchdoor.sim.rollout import FAULT_NONE
-from torchdoor.sim.task import TaskSpec, load_task
+from torchdoor.backends.pybullet.workers import BatchedSimulator
+from torchdoor.interface import FAULT_NONE
+from torchdoor.rollout.protocol import SimSetup
 from torchdoor.stats import learned_after, markdown_table
+from torchdoor.tasks.schema import TaskSpec, load_task
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import DEFAULT_CONFIG, Config, load_config
 
 METHODS: tuple[str, ...] = (
     "torchdoor",
@@ -248,7 +250,7 @@ def run_sb3(
     model_kwargs: dict[str, Any] | None = None,
     progress: Callable[[int, bool], None] | None = None,
 ) -> SeedResult:
-    """SAC or PPO on :class:`torchdoor.envs.DoorEnv` for ``budget`` training episodes.
+    """SAC or PPO on :class:`torchdoor.apps.envs.DoorEnv` for ``budget`` training episodes.
 
     A deterministic evaluation episode (separate env) runs after every ``eval_every`` training
     episodes and after the last one.
@@ -256,7 +258,7 @@ def run_sb3(
     from gymnasium.wrappers import RescaleAction
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from torchdoor.envs import DoorEnv
+    from torchdoor.apps.envs import DoorEnv
 
     spec = _task(task)
     cfg = _config(config)

@@ -79,15 +79,21 @@ def run_hash(task_arg: str, args: argparse.Namespace) -> tuple[str, float]:
     """(sha256 of one run's learned tensors and summary, wall seconds)."""
     import torch
 
-    from torchdoor.learn import run
-    from torchdoor.learner import DEFAULT_CONFIG, load_config
-    from torchdoor.sim.task import load_task
+    try:  # the layout since the backends restructuring
+        from torchdoor.apps.run import run
+        from torchdoor.tasks.schema import load_task
+        from torchdoor.training.settings import DEFAULT_CONFIG, load_config
+    except ImportError:  # a checkout from before it
+        from torchdoor.learner import DEFAULT_CONFIG, load_config  # type: ignore[no-redef]
+        from torchdoor.sim.task import load_task  # type: ignore[no-redef]
+
+        from torchdoor.learn import run  # type: ignore[no-redef]
 
     config = load_config(DEFAULT_CONFIG, [*args.set, f"learner.rollouts={args.rollouts}"])
     kwargs: dict[str, Any] = {"progress": False, "tensorboard": False}
     if args.robot is not None:
         if "robot" not in inspect.signature(run).parameters:
-            raise SystemExit("this checkout has no --robot (torchdoor.learn.run takes no robot)")
+            raise SystemExit("this checkout has no --robot (torchdoor.apps.run.run takes no robot)")
         from torchdoor.robots import load_robot
 
         kwargs["robot"] = load_robot(args.robot)

@@ -1,7 +1,7 @@
 """Fault injection during a short learning run; prints a markdown table.
 
 Three runs of the same seeded learning job (``Learner`` + ``BatchedSimulator``, as
-``torchdoor.learn.run`` drives them):
+``torchdoor.apps.run.run`` drives them):
 
 * **reference**: no faults, in process (``n_workers=0``; results do not depend on the worker
   count, see tests/test_sim.py);
@@ -35,12 +35,14 @@ from typing import Any
 import pybullet as pb
 import torch
 
-from torchdoor.learn import load_config, summarize
-from torchdoor.learner import Config, CycleRecord, Learner
-from torchdoor.sim.batched import BatchedSimulator, SimSetup
-from torchdoor.sim.rollout import FAULT_NONFINITE
-from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import World
+from torchdoor.apps.run import summarize
+from torchdoor.backends.pybullet.workers import BatchedSimulator
+from torchdoor.backends.pybullet.world import World
+from torchdoor.interface import FAULT_NONFINITE
+from torchdoor.rollout.protocol import SimSetup
+from torchdoor.tasks.schema import TaskSpec, load_task
+from torchdoor.training.algorithm import CycleRecord, Learner
+from torchdoor.training.settings import Config, load_config
 
 FIELDS = ("terminal_cost", "total_cost", "success", "opening", "time_to_open", "fault")
 

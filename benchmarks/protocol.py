@@ -1,9 +1,9 @@
 """The paper's protocol over seeds without TensorBoard or run folders (the numbers of
-``torchdoor.report``, faster): learned k / n, roll-outs to learn, misses by kind, per task.
+``torchdoor.apps.report``, faster): learned k / n, roll-outs to learn, misses by kind, per task.
 
 Runs every task (names of ``configs/tasks``, YAML files, or folders of them) at every seed with
-E experiments x R roll-outs through :func:`torchdoor.learn.run` (no TensorBoard), keeps one JSON
-record per (task, seed) in ``--out`` (a rerun skips finished ones), and prints per task:
+E experiments x R roll-outs through :func:`torchdoor.apps.run.run` (no TensorBoard), keeps one
+JSON record per (task, seed) in ``--out`` (a rerun skips finished ones), and prints per task:
 
 * learned k / n with its 95 % Wilson interval ("learned" = the greedy policy succeeds after some
   roll-out and in every greedy evaluation after it, the README's "roll-outs to learn");
@@ -62,12 +62,14 @@ def run_one(
     task_arg: str, seed: int, args: argparse.Namespace, out: Path, shared: Any = None
 ) -> dict[str, Any]:
     """One (task, seed) record, or the one already in ``out``. ``shared``: a
-    :class:`torchdoor.sim.batched.SharedSimulator` whose workers every record reuses."""
+    :class:`torchdoor.backends.pybullet.workers.SharedSimulator` whose workers every record
+    reuses."""
     import tempfile
 
-    from torchdoor.learn import DEFAULT_CONFIG, load_config, run
+    from torchdoor.apps.run import run
     from torchdoor.robots import DEFAULT_ROBOT, load_robot
-    from torchdoor.sim.task import load_task
+    from torchdoor.tasks.schema import load_task
+    from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
     task = load_task(task_arg)
     robot = load_robot(args.robot)
@@ -200,7 +202,7 @@ def summary_row(name: str, slow: list[SlowExperiment], n: int) -> str:
 def diagnose(records: list[dict[str, Any]], slow: int, close: float = 0.1) -> str:
     """The ``--diagnose`` report: per task a row of :func:`summary_row`, then one line per slow
     or missed experiment."""
-    from torchdoor.sim.task import load_task
+    from torchdoor.tasks.schema import load_task
 
     by_task: dict[str, list[dict[str, Any]]] = {}
     for rec in records:
@@ -318,7 +320,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     records = []
-    from torchdoor.sim.batched import SharedSimulator
+    from torchdoor.backends.pybullet.workers import SharedSimulator
 
     shared = SharedSimulator(args.workers)  # worker processes start once, for every record
     for task in expand(args.tasks):

@@ -8,12 +8,12 @@ For each number of processes P and worlds per process K this measures world-step
     grasp constraint, gravity on; no controller, no torques, no state reads), K separate DIRECT
     clients per process;
 (b) **closed loop, Python inner loop** (``physics.inner_loop: python``):
-    :func:`torchdoor.sim.rollout.run_rollouts` with the batched torch controller and
+    :func:`torchdoor.rollout.episode.run_rollouts` with the batched torch controller and
     pytorch-kinematics Jacobians, a zero-weight, zero-noise plan and the latched door, so every
     roll-out runs its full length;
 (c) **closed loop, inner loop in PyBullet** (``physics.inner_loop: plugin``): the same roll-outs
     with torchdoor's step plugin running the inner loop (1)-(2), the springs and the latch inside
-    each physics step (``torchdoor/sim/stepplugin.py``).
+    each physics step (``torchdoor/backends/pybullet/stepplugin.py``).
 
 Every process is started with ``spawn`` (as the simulator's workers are), calls
 ``torch.set_num_threads(1)``, builds its K worlds, warms up, and waits at a barrier; each process
@@ -42,11 +42,12 @@ def _build(task_name: str, k: int, seconds: float, inner_loop: str = "python"):
     """K worlds, kinematics, configs and a zero plan (imports inside: spawn-safe)."""
     import torch
 
+    from torchdoor.backends.pybullet.world import PhysicsSettings, World
+    from torchdoor.interface import RolloutConfig
     from torchdoor.kinematics import ArmKinematics
-    from torchdoor.learner import Config, Learner, LearnerConfig
-    from torchdoor.sim.rollout import RolloutConfig
-    from torchdoor.sim.task import load_task
-    from torchdoor.sim.world import PhysicsSettings, World
+    from torchdoor.tasks.schema import load_task
+    from torchdoor.training.algorithm import Learner
+    from torchdoor.training.settings import Config, LearnerConfig
 
     torch.set_num_threads(1)
     task = load_task(task_name)
@@ -75,11 +76,12 @@ def _bare(worlds: list, n_steps: int) -> tuple[int, float, float]:
 
 
 def _closed(worlds: list, kin: Any, cfg: Any, plan: Any) -> tuple[int, float, float, int]:
-    from torchdoor.sim.rollout import run_rollouts
+    from torchdoor.backends.pybullet.batch import WorldBatch
+    from torchdoor.rollout.episode import run_rollouts
 
     rc = cfg.rollout
     t0 = time.perf_counter()
-    res = run_rollouts(worlds, kin, plan, rc, cfg.controller, cfg.policy)
+    res = run_rollouts(WorldBatch(worlds), kin, plan, rc, cfg.controller, cfg.policy)
     t1 = time.perf_counter()
     per_sample = rc.outer_per_learn * rc.inner_per_outer
     steps = int(res.length.sum()) * per_sample
@@ -93,7 +95,7 @@ def _measure_process(
     """One benchmark process: for every K, (a) then (b), each started at a common barrier."""
     import dataclasses
 
-    from torchdoor.sim.rollout import RolloutConfig
+    from torchdoor.interface import RolloutConfig
 
     for k in ks:
         worlds, kin, cfg, plan = _build(task_name, k, seconds, "python")

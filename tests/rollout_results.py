@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from torchdoor.sim.rollout import RolloutResult
+from torchdoor.interface import RolloutResult
 
 
 def synthetic_result(success: torch.Tensor, T: int, wrench: torch.Tensor | None = None):

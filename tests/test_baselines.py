@@ -21,9 +21,9 @@ from baselines_methods import (
     summarize,
 )
 
-from torchdoor.learner import Config
-from torchdoor.sim.rollout import RolloutConfig
+from torchdoor.interface import RolloutConfig
 from torchdoor.stats import learned_after
+from torchdoor.training.settings import Config
 
 SHORT = Config(rollout=RolloutConfig(episode_length=1.0))  # 1 s roll-outs: 20 outer steps
 

@@ -24,12 +24,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from torchdoor.apps.learn import main
 from torchdoor.config import ConfigError
-from torchdoor.learn import DEFAULT_CONFIG, load_config, main
-from torchdoor.learner import Config
 from torchdoor.paths import ROBOTS_DIR, TASKS_DIR
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.sim.task import TaskSpec, load_task
+from torchdoor.tasks.schema import TaskSpec, load_task
+from torchdoor.training.settings import DEFAULT_CONFIG, Config, load_config
 
 DOOR = yaml.safe_load((TASKS_DIR / "door.yaml").read_text())
 LEARN = yaml.safe_load(Path(DEFAULT_CONFIG).read_text())
@@ -517,7 +517,7 @@ def _far_task(tmp_path: Path) -> Path:
 
 
 def test_unreachable_handle_raises_grasp_error(tmp_path: Path) -> None:
-    from torchdoor.sim.world import GraspError, World
+    from torchdoor.backends.pybullet.world import GraspError, World
 
     task = load_task(_far_task(tmp_path))  # geometrically valid: only the arm cannot reach it
     with pytest.raises(GraspError) as info:
@@ -834,7 +834,7 @@ def _wrist_inertia(spec: RobotSpec) -> float:
     """What the arm's last joint turns (kg m^2, with its armature), as PyBullet loads it."""
     import pybullet as pb
 
-    from torchdoor.sim.robot import Robot
+    from torchdoor.backends.pybullet.arm import Robot
 
     client = pb.connect(pb.DIRECT)
     try:
@@ -913,7 +913,7 @@ def test_a_run_of_the_release_before_robot_files_still_loads() -> None:
     guard and armature among the learner's settings: they are dropped (they are the LWR4's
     robot file now), and another value is refused with where it went."""
     from torchdoor.config import to_dict
-    from torchdoor.learner import config_from_mapping
+    from torchdoor.training.settings import config_from_mapping
 
     data = to_dict(Config())
     data["rollout"].update(

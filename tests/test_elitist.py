@@ -11,10 +11,10 @@ import pytest
 import torch
 from rollout_results import synthetic_result
 
-from torchdoor.agent import RolloutPlan
-from torchdoor.learn import load_config
-from torchdoor.learner import Learner
-from torchdoor.sim.rollout import RolloutResult
+from torchdoor.interface import RolloutResult
+from torchdoor.rollout.agent import RolloutPlan
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import load_config
 
 
 def _result(plan: RolloutPlan, success: torch.Tensor, T: int) -> RolloutResult:

@@ -8,7 +8,8 @@ import numpy as np
 import torch
 from rollout_results import synthetic_result
 
-from torchdoor.learner import Learner, load_config
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import load_config
 
 
 def _learner(ridge: float) -> Learner:

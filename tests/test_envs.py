@@ -1,4 +1,4 @@
-"""The Gymnasium environments of torchdoor.envs: API checks, a scripted opening, rewards."""
+"""The Gymnasium environments of torchdoor.apps.envs: API checks, a scripted opening, rewards."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ gym = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from torchdoor.envs import ENV_IDS, DoorEnv, make_env, register_envs  # noqa: E402
+from torchdoor.apps.envs import ENV_IDS, DoorEnv, make_env, register_envs  # noqa: E402
 from torchdoor.paths import TASKS_DIR  # noqa: E402
 
 
@@ -132,7 +132,7 @@ def test_doing_nothing_truncates_with_the_failure_cost(door: DoorEnv) -> None:
 
 
 def test_fault_terminates() -> None:
-    from torchdoor.learner import load_config
+    from torchdoor.training.settings import load_config
 
     # with every joint's speed limit scaled to 5 %, a hard push down the lever passes one of
     # them within the first step, whatever the wrist (with the armature and a joint-7 guard of
@@ -178,24 +178,24 @@ def test_make_env_from_yaml_and_reset_is_deterministic() -> None:
 def test_env_inner_loop_has_the_rollouts_speed_guard() -> None:
     """The env steps the arm with the speed guard :func:`run_rollouts` uses (0.7 of each joint's
     limit, the configured damping), and without it when ``rollout.speed_guard`` is 0."""
-    from torchdoor.learner import load_config
+    from torchdoor.training.settings import load_config
 
     env = DoorEnv("door", episode_length=0.5)
     off = DoorEnv(
         "door", episode_length=0.5, config=load_config(overrides=["rollout.speed_guard=0"])
     )
     try:
-        onset, damping = env._guard
+        onset, damping = env.outer.guard
         np.testing.assert_allclose(onset, 0.7 * env.world.robot.velocity_limits)
         np.testing.assert_allclose(damping, env.robot.speed_guard_damping)
-        assert off._guard is None
+        assert off.outer.guard is None
     finally:
         env.close()
         off.close()
 
 
 def test_episode_length_defaults_to_the_configs() -> None:
-    from torchdoor.learner import load_config
+    from torchdoor.training.settings import load_config
 
     cfg = load_config(overrides=["rollout.episode_length=1.5"])
     env = DoorEnv("door", config=cfg)

@@ -8,7 +8,8 @@ import pytest
 import torch
 
 from torchdoor.config import ConfigError
-from torchdoor.learner import Learner, load_config
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import load_config
 
 
 def _learner(*overrides: str, E: int = 3) -> Learner:
@@ -96,7 +97,7 @@ def test_safe_torque_bounds_every_joint_speed() -> None:
     in steady state, no joint exceeds 0.9 of its limit, whatever the direction of M."""
     import numpy as np
 
-    from torchdoor.sim.rollout import safe_torque
+    from torchdoor.rollout.outer_step import safe_torque
 
     damping = np.array([2.0, 2.0, 1.0, 1.0, 0.5, 0.3, 0.5])
     limits = np.array([1.92, 1.92, 2.234, 2.234, 3.56, 3.211, 3.211])
@@ -115,7 +116,7 @@ def _agent_and_obs(
     yield_to_motion: bool, greedy: bool = False, moving: bool = True, hold: str = "none"
 ):
     """One world whose learned profile is the constant force (-6, 2, 1) N, moving along +x."""
-    from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
+    from torchdoor.rollout.agent import Agent, PolicyConfig, RolloutPlan
 
     M, T, L = 10, 60, 3
     plan = RolloutPlan(
@@ -203,7 +204,7 @@ def test_a_refining_world_explores_with_its_policy_alone() -> None:
     and noise, no controller, no yield, no hold; a world beside it is unchanged."""
     import dataclasses
 
-    from torchdoor.agent import Agent
+    from torchdoor.rollout.agent import Agent
 
     agent, obs = _agent_and_obs(True)
     two = {k: v.expand(2, *v.shape[1:]).clone() for k, v in obs.items()}
@@ -232,7 +233,7 @@ def test_plan_tensor_fields_are_every_tensor_field() -> None:
     elite-clock and refinement ones)."""
     import dataclasses
 
-    from torchdoor.agent import RolloutPlan
+    from torchdoor.rollout.agent import RolloutPlan
 
     optional = {"greedy", "rollout_index", "clock", "policy_only"}
     names = {f.name for f in dataclasses.fields(RolloutPlan)} - optional
@@ -245,7 +246,7 @@ def test_hold_face_leaves_no_push_into_the_face(sign: float) -> None:
     +1); what the stopped motion leaves behind keeps the lift and drops the press into the
     face (``across``, ``no_push_in``). A pull away from the face (sign -1: a released flap
     coming toward the robot) is kept by ``no_push_in`` only."""
-    from torchdoor.agent import Agent, PolicyConfig, across
+    from torchdoor.rollout.agent import Agent, PolicyConfig, across
 
     last = torch.tensor([[sign * math.sin(0.4), 0.0, math.cos(0.4)]])  # the motion's direction
     face = torch.tensor([[1.0, 0.0, 0.0]])  # approach axis: into the face is +x
@@ -291,7 +292,7 @@ def test_a_world_on_its_own_clock_follows_its_table_in_time() -> None:
     """``RolloutPlan.clock``: a world on the clock credits ``time_speed`` alone to nu, so its
     phase is its one table's phase at that time, however fast its tool moves; a world beside it
     without the clock reads the same table at its travelled distance (ahead in phase)."""
-    from torchdoor.agent import Agent, PolicyConfig, RolloutPlan
+    from torchdoor.rollout.agent import Agent, PolicyConfig, RolloutPlan
 
     M, T, L = 10, 60, 2
     policy = PolicyConfig()

@@ -6,7 +6,7 @@
   experiments are untouched, and learning goes on with finite weights.
 * A worker stopped with SIGSTOP during a roll-out is detected by the simulator's timeout,
   restarted, and its share is rerun: the result equals the unfaulted one bit for bit.
-* ``torchdoor.learn.run`` logs every fault as a warning (``monitor.fault_messages``).
+* ``torchdoor.apps.run.run`` logs every fault as a warning (``monitor.fault_messages``).
 """
 
 from __future__ import annotations
@@ -27,13 +27,13 @@ import pytest
 import torch
 from interrupting import interrupt_simulator_at
 
-from torchdoor import monitor
-from torchdoor.learn import run
-from torchdoor.learner import Config, Learner, LearnerConfig
-from torchdoor.sim import stepplugin
-from torchdoor.sim import world as world_module
-from torchdoor.sim.batched import BatchedSimulator, SimSetup
-from torchdoor.sim.rollout import (
+from torchdoor.apps import monitor
+from torchdoor.apps.run import run
+from torchdoor.backends.pybullet import stepplugin
+from torchdoor.backends.pybullet import world as world_module
+from torchdoor.backends.pybullet.workers import BatchedSimulator
+from torchdoor.backends.pybullet.world import PhysicsSettings, World
+from torchdoor.interface import (
     FAULT_GRASP,
     FAULT_JOINT_LIMIT,
     FAULT_NONE,
@@ -41,10 +41,12 @@ from torchdoor.sim.rollout import (
     FAULT_VELOCITY,
     RolloutConfig,
     RolloutResult,
-    fault_codes,
 )
-from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import PhysicsSettings, World
+from torchdoor.rollout.outer_step import fault_codes
+from torchdoor.rollout.protocol import SimSetup
+from torchdoor.tasks.schema import TaskSpec, load_task
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import Config, LearnerConfig
 
 E = 2
 
@@ -74,10 +76,10 @@ def task() -> TaskSpec:
 
 
 class NanInjector:
-    """Patch for the inner loop (both paths: :mod:`torchdoor.sim.world`'s Python loop and the
-    step plugin's): after ``after_s`` of a roll-out, writes NaN joint positions and velocities
-    into the first world stepped (world 0 with ``n_workers=0``) at the end of an outer step, so
-    that PyBullet steps on with the NaN, for the next ``budget`` roll-outs of it."""
+    """Patch for the inner loop (both paths: :mod:`torchdoor.backends.pybullet.world`'s Python loop
+    and the step plugin's): after ``after_s`` of a roll-out, writes NaN joint positions and
+    velocities into the first world stepped (world 0 with ``n_workers=0``) at the end of an outer
+    step, so that PyBullet steps on with the NaN, for the next ``budget`` roll-outs of it."""
 
     def __init__(self, budget: int, inner_loop: str, after_s: float = 0.21) -> None:
         self.budget, self.after_s, self.inner_loop = budget, after_s, inner_loop

@@ -1,6 +1,7 @@
-"""The mechanism generator (``torchdoor.sim.generator``, ``python -m torchdoor.generate``): every
-kind of the space can be drawn, a seed gives the same files, generated files load and pass the
-mechanism checks, and a sample that fails a check is rejected with that check's name."""
+"""The mechanism generator (``torchdoor.tasks.combinations``, ``python -m
+torchdoor.apps.generate``): every kind of the space can be drawn, a seed gives the same files,
+generated files load and pass the mechanism checks, and a sample that fails a check is rejected
+with that check's name."""
 
 from __future__ import annotations
 
@@ -11,11 +12,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from torchdoor.generate import INDEX_FIELDS, main
-from torchdoor.sim import generator
-from torchdoor.sim.checks import CHECKS, check_mechanism
-from torchdoor.sim.generator import HANDLES, KINDS, Combination, sample_mechanism, samples
-from torchdoor.sim.task import TaskSpec, load_task
+from torchdoor.apps.generate import INDEX_FIELDS, first_failure, main
+from torchdoor.backends.pybullet.feasibility import CHECKS, check_mechanism
+from torchdoor.tasks import combinations as generator
+from torchdoor.tasks.combinations import (
+    HANDLE_MOTIONS,
+    HANDLES,
+    KINDS,
+    OPENING_KINDS,
+    Combination,
+    sample_mechanism,
+    samples,
+)
+from torchdoor.tasks.schema import TaskSpec, load_task
 
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
@@ -84,7 +93,7 @@ def test_a_sample_that_fails_a_check_is_rejected_with_its_name(
         return s
 
     monkeypatch.setattr(generator, "sample_mechanism", spoiled)
-    got = generator.generate(1, seed=4, kinds=["sliding_door"])
+    got = generator.generate(1, first_failure, seed=4, kinds=["sliding_door"])
     assert len(got.accepted) == 1 and got.accepted[0][0].index == 2
     checks = [r.failures[0].check for _, r in got.rejected]
     assert checks[0] == "reach" and checks[1] in CHECKS and checks[1] != "reach"
@@ -103,3 +112,27 @@ def test_unknown_kinds_and_bad_counts_are_refused(tmp_path: Path) -> None:
         .describe()
         .endswith("grasped from above; opened.")
     )
+
+
+def test_every_kind_and_handle_has_a_builder_and_every_builder_a_name() -> None:
+    """The registries of opening kinds and handle motions are the space's KINDS and HANDLES:
+    neither names a builder the other lacks; only the drawer's lift carries its opening."""
+    assert set(OPENING_KINDS) == set(KINDS)
+    assert set(HANDLE_MOTIONS) == set(HANDLES)
+    handle_first = {h for h, m in HANDLE_MOTIONS.items() if m.order == "handle_first"}
+    assert handle_first == {"drawer_lift"}
+    assert {m.order for m in HANDLE_MOTIONS.values()} == {"opening_first", "handle_first"}
+
+
+def test_unknown_openings_and_handles_are_refused_naming_the_known_ones() -> None:
+    d = generator._Draw(np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"unknown opening kind 'garage_door'.*room_door"):
+        generator._opening("garage_door", Combination("garage_door", "button"), d)
+    with pytest.raises(ValueError, match=r"unknown handle motion 'crank'.*lever_down"):
+        generator._handle(Combination("room_door", "crank"), 1.0, d)
+    with pytest.raises(ValueError, match="drawer_lift carries the opening"):
+        generator._handle(Combination("drawer", "drawer_lift"), 1.0, d)
+    with pytest.raises(ValueError, match="registered twice"):
+        generator.opening_kind("drawer")(lambda c, d: {})
+    with pytest.raises(ValueError, match="registered twice"):
+        generator.handle_motion("button")(lambda c, leaf, d: {})

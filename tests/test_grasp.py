@@ -1,4 +1,5 @@
-"""Grasp configuration with margin over the mechanism's motion (``torchdoor.sim.grasp``).
+"""Grasp configuration with margin over the mechanism's motion
+(``torchdoor.backends.pybullet.grasp``).
 
 * the shipped tasks keep the rest-pose IK solution (their grasps, and so their learning results,
   are what they were) and it meets the margin;
@@ -19,11 +20,11 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from torchdoor.backends.pybullet import grasp
+from torchdoor.backends.pybullet.feasibility import apply_forces, handle_wrench
+from torchdoor.backends.pybullet.world import World, _tool_orientation
 from torchdoor.config import FieldError
-from torchdoor.sim import grasp
-from torchdoor.sim.checks import apply_forces, handle_wrench
-from torchdoor.sim.task import load_task
-from torchdoor.sim.world import World, _tool_orientation
+from torchdoor.tasks.schema import load_task
 
 KEEP_REST = grasp.GraspMarginSpec(min_sigma=0.0, min_limit=0.0)
 # the inner-loop damping this comparison was measured with (the LWR4's, its wrist at 0.2 N m s/rad)

@@ -9,8 +9,10 @@ import pytest
 import torch
 import yaml
 
-from torchdoor.learn import load_config, main, run
-from torchdoor.sim.task import load_task
+from torchdoor.apps.learn import main
+from torchdoor.apps.run import run
+from torchdoor.tasks.schema import load_task
+from torchdoor.training.settings import load_config
 
 
 def _quick_config(rollouts: int):
@@ -148,7 +150,7 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     # replay without a display writes a GIF of the greedy roll-out
     from PIL import Image
 
-    from torchdoor.replay import main as replay_main
+    from torchdoor.apps.replay import main as replay_main
 
     gif = tmp_path / "replay.gif"
     assert replay_main([str(out), "--experiment", "1", "--gif", str(gif), "--fps", "5"]) == 0
@@ -225,7 +227,7 @@ def test_interrupted_anywhere_then_resumed_is_exact(
 def test_learn_yaml_states_the_defaults() -> None:
     """configs/learn.yaml and the dataclass defaults describe the same learner."""
     from torchdoor.config import to_dict
-    from torchdoor.learner import Config
+    from torchdoor.training.settings import Config
 
     assert to_dict(load_config()) == to_dict(Config())
 
@@ -234,7 +236,7 @@ def test_prior_shrink_pulls_an_unsuccessful_policy_toward_zero() -> None:
     """Until a stored roll-out succeeds, each update scales the PI² result by 1 - prior_shrink."""
     from rollout_results import synthetic_result
 
-    from torchdoor.learner import Learner
+    from torchdoor.training.algorithm import Learner
 
     cfg = load_config(overrides=["learner.prior_shrink=0.5"])
     off = load_config(overrides=["learner.prior_shrink=0"])
@@ -255,7 +257,7 @@ def test_prior_shrink_torque_pulls_the_torque_dimensions_on_their_own() -> None:
     1 - prior_shrink_torque while nothing succeeded; a success leaves both untouched."""
     from rollout_results import synthetic_result
 
-    from torchdoor.learner import Learner
+    from torchdoor.training.algorithm import Learner
 
     cfg = load_config(overrides=["learner.prior_shrink=0.2", "learner.prior_shrink_torque=0.6"])
     off = load_config(overrides=["learner.prior_shrink=0", "learner.prior_shrink_torque=0"])
@@ -312,7 +314,7 @@ def test_print_config_shows_every_setting_with_its_meaning(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     from torchdoor.config import to_dict
-    from torchdoor.learner import Config
+    from torchdoor.training.settings import Config
 
     assert main(["--print-config", "--set", "learner.sigma2=30"]) == 0
     out = capsys.readouterr().out
@@ -336,8 +338,8 @@ def test_hparams_keep_their_types(tmp_path: Path) -> None:
     from tensorboard.plugins.hparams import plugin_data_pb2
     from torch.utils.tensorboard import SummaryWriter
 
-    from torchdoor import monitor
-    from torchdoor.learn import hparams_of
+    from torchdoor.apps import monitor
+    from torchdoor.apps.run import hparams_of
 
     config = load_config(
         overrides=["learner.elitist=false", "learner.refine=pi2", "policy.n_kernels=12"]

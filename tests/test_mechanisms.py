@@ -1,9 +1,9 @@
 """Every task file of ``configs/tasks`` and of the variant suite ``configs/tasks/variants``, held
-by every shipped arm, passes the mechanism checks of :mod:`torchdoor.sim.checks` (the same
-function the mechanism generator rejects its samples with): it loads, is grasped, holds while
-latched, opens once the handle has moved past its threshold, opens with the Niemeyer–Slotine
-controller alone once free, relatches when let go; a knob only turns under a torque (paper
-Sec. II and IV).
+by every shipped arm, passes the mechanism checks of
+:mod:`torchdoor.backends.pybullet.feasibility` (the same function the mechanism generator
+rejects its samples with): it loads, is grasped, holds while latched, opens once the handle has
+moved past its threshold, opens with the Niemeyer–Slotine controller alone once free, relatches
+when let go; a knob only turns under a torque (paper Sec. II and IV).
 
 An arm that cannot do one of these for a task is listed in :data:`KNOWN_MISSES`, with its reason
 (measured, docs/robot_schema.md): the test then checks that the miss is still the one
@@ -20,11 +20,16 @@ import pybullet as pb
 import pytest
 import torch
 
+from torchdoor.backends.pybullet.feasibility import (
+    CHECKS,
+    check_mechanism,
+    handle_is_turned,
+    joint_direction,
+)
+from torchdoor.backends.pybullet.world import GraspError, World
 from torchdoor.paths import ROBOTS_DIR, TASKS_DIR
 from torchdoor.robots import load_robot
-from torchdoor.sim.checks import CHECKS, check_mechanism, handle_is_turned, joint_direction
-from torchdoor.sim.task import TaskSpec, builtin_tasks, load_task
-from torchdoor.sim.world import GraspError, World
+from torchdoor.tasks.schema import TaskSpec, builtin_tasks, load_task
 
 VARIANTS_DIR = TASKS_DIR / "variants"  # test suite of other mechanisms (docs/task_schema.md)
 VARIANTS = sorted(VARIANTS_DIR.glob("*.yaml"))

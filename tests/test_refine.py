@@ -12,8 +12,10 @@ from typing import Any
 import pytest
 import torch
 
-from torchdoor.learn import load_config, main, run
-from torchdoor.sim.task import load_task
+from torchdoor.apps.learn import main
+from torchdoor.apps.run import run
+from torchdoor.tasks.schema import load_task
+from torchdoor.training.settings import load_config
 
 GENTLE = ["learner.refine_with_controller=false", "costs.force_weight=0.005"]
 
@@ -89,7 +91,7 @@ def test_a_plan_in_the_default_layout_keeps_its_values_and_takes_the_strides() -
     """A plan assembled another way is copied into the default path's memory layout: batched
     CPU products round differently for differently strided operands, so every other
     experiment's roll-outs would move in the last bits."""
-    from torchdoor.learner import Learner, _in_layout_of
+    from torchdoor.training.algorithm import Learner, _in_layout_of
 
     cfg = load_config(overrides=SHRINK)
     lr = Learner(cfg, 1.0, 3, 3, seed=0)

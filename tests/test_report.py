@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from torchdoor.report import main
+from torchdoor.apps.report import main
 
 
 def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Path) -> None:

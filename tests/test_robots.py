@@ -17,11 +17,11 @@ import pybullet as pb
 import pytest
 import torch
 
+from torchdoor.backends.pybullet.arm import Robot
+from torchdoor.backends.pybullet.world import World
 from torchdoor.paths import ROBOTS_DIR
 from torchdoor.robots import RobotSpec, builtin_robots, load_robot, robot_urdf
-from torchdoor.sim.robot import Robot
-from torchdoor.sim.task import load_task
-from torchdoor.sim.world import World
+from torchdoor.tasks.schema import load_task
 
 ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
 
@@ -208,7 +208,8 @@ def test_a_robot_file_of_ones_own(tmp_path: Path) -> None:
 @pytest.mark.parametrize("robot", ["iiwa", "panda"])
 def test_another_arm_learns_the_door(tmp_path: Path, robot: str) -> None:
     """End to end on the new arms: the shipped learn.yaml learns the latched door (4 x 8)."""
-    from torchdoor.learn import load_config, run
+    from torchdoor.apps.run import run
+    from torchdoor.training.settings import load_config
 
     cfg = load_config(overrides=["learner.rollouts=8"])
     res = run(load_task("door"), cfg, 4, 2, 0, tmp_path, progress=False, tensorboard=False,
@@ -228,9 +229,9 @@ def test_a_run_folder_keeps_its_robot(tmp_path: Path, capsys: pytest.CaptureFixt
 
     import yaml
 
-    from torchdoor.learn import main
-    from torchdoor.replay import load_policy
-    from torchdoor.replay import main as replay_main
+    from torchdoor.apps.learn import main
+    from torchdoor.apps.replay import load_policy
+    from torchdoor.apps.replay import main as replay_main
     from torchdoor.storage import load_tensors
 
     run_dir = tmp_path / "run"

@@ -1,8 +1,8 @@
 """PyBullet worlds, the lock-stepped roll-out and the batched multi-process simulator (task `door`).
 
 Worker processes are started with ``spawn``; their entry point lives in
-``torchdoor.sim.batched``, and this module only defines functions and fixtures at import time,
-so a re-import by a child is harmless.
+``torchdoor.backends.pybullet.workers``, and this module only defines functions and fixtures at
+import time, so a re-import by a child is harmless.
 """
 
 from __future__ import annotations
@@ -22,13 +22,18 @@ import pytest
 import torch
 
 from torchdoor import quaternion as quat
+from torchdoor.backends.pybullet.batch import WorldBatch
+from torchdoor.backends.pybullet.workers import BatchedSimulator, WorkerError, balanced_shares
+from torchdoor.backends.pybullet.world import World, step_worlds
+from torchdoor.interface import RolloutConfig, RolloutResult
 from torchdoor.kinematics import ArmKinematics
-from torchdoor.learner import Config, Learner, LearnerConfig
 from torchdoor.robots import load_robot
-from torchdoor.sim.batched import BatchedSimulator, SimSetup, WorkerError, balanced_shares
-from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
-from torchdoor.sim.task import TaskSpec, load_task
-from torchdoor.sim.world import World, inner_loop_law, step_worlds
+from torchdoor.rollout.episode import run_rollouts
+from torchdoor.rollout.outer_step import inner_loop_law
+from torchdoor.rollout.protocol import SimSetup
+from torchdoor.tasks.schema import TaskSpec, load_task
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import Config, LearnerConfig
 
 LWR4 = load_robot()  # these tests check the LWR4's physics; tests/test_robots.py every arm's
 
@@ -313,7 +318,9 @@ def test_tool_pose_matches_kinematics(world: World, task: TaskSpec, cfg: Config)
     # after a roll-out with exploration noise (the arm has moved the handle)
     plan = Learner(cfg, task.target, 1, seed=3).plan()
     q_start = world.q_grasp.copy()
-    run_rollouts([world], ArmKinematics(), plan, cfg.rollout, cfg.controller, cfg.policy)
+    run_rollouts(
+        WorldBatch([world]), ArmKinematics(), plan, cfg.rollout, cfg.controller, cfg.policy
+    )
     q_end, _ = world.robot.state()
     assert np.abs(q_end - q_start).max() > 5e-3  # the arm moved (9e-3 rad at this seed)
     dpos, dang = _pose_error(world, kin)
@@ -398,7 +405,7 @@ def test_a_simulator_switched_to_another_task_gives_a_fresh_ones_results(
 def test_a_shared_simulator_starts_new_workers_only_for_another_number_of_worlds(
     task: TaskSpec, cfg: Config
 ) -> None:
-    from torchdoor.sim.batched import SharedSimulator
+    from torchdoor.backends.pybullet.workers import SharedSimulator
 
     with SharedSimulator(n_workers=1) as shared:
         a = shared.get(_setup(task, cfg), E)

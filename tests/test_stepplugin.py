@@ -1,6 +1,8 @@
-"""The inner loop inside PyBullet (``torchdoor/sim/stepplugin.py``, ``plugin/torchdoor_step.cpp``):
-the plugin is built by the install, its law is numpy's bit for bit, and roll-outs, mechanism
-checks and learning are the same on both paths; without the plugin the Python loop runs."""
+"""The inner loop inside PyBullet (``torchdoor/backends/pybullet/stepplugin.py``,
+``plugin/torchdoor_step.cpp``): the plugin is built by the install (these tests skip, saying so,
+where no compiler built it), its law is numpy's bit for bit, its layouts are Python's by name,
+and roll-outs, mechanism checks and learning are the same on both paths; without the plugin the
+Python loop runs."""
 
 from __future__ import annotations
 
@@ -12,15 +14,50 @@ import pybullet as pb
 import pytest
 import torch
 
-from torchdoor.learner import Learner, load_config
+from torchdoor.backends.pybullet import stepplugin
+from torchdoor.backends.pybullet.batch import WorldBatch
+from torchdoor.backends.pybullet.feasibility import check_mechanism
+from torchdoor.backends.pybullet.layout import MAILBOX, READ, Command
+from torchdoor.backends.pybullet.world import PhysicsSettings, World, step_worlds
 from torchdoor.robots import load_robot
-from torchdoor.sim import stepplugin
-from torchdoor.sim.checks import check_mechanism
-from torchdoor.sim.rollout import run_rollouts
-from torchdoor.sim.task import load_task
-from torchdoor.sim.world import PhysicsSettings, World, inner_loop_law, step_worlds
+from torchdoor.rollout.episode import run_rollouts
+from torchdoor.rollout.outer_step import inner_loop_law
+from torchdoor.tasks.schema import load_task
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.settings import load_config
+
+needs_plugin = pytest.mark.skipif(
+    stepplugin.plugin_path() is None,
+    reason="the step plugin is not built (no C++ compiler at install time): the inner loop "
+    "runs in Python, the same roll-outs",
+)
 
 
+@needs_plugin
+def test_the_plugins_layouts_and_commands_are_pythons_by_name() -> None:
+    """Every field of :data:`layout.MAILBOX` (and so of :data:`layout.READ`) lies where the
+    compiled plugin puts it, with its size, for arms of 1 to 16 joints, and every
+    :class:`layout.Command` has the plugin's number; the plugin knows no other field."""
+    stepplugin._pybullet_symbols_global()
+    lib = ctypes.CDLL(str(stepplugin.plugin_path()))
+    field, cmd = lib.torchdoor_field, lib.torchdoor_command
+    field.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.POINTER(ctypes.c_int)]
+    cmd.argtypes = [ctypes.c_char_p]
+    size = ctypes.c_int(0)
+    for n in range(1, 17):
+        for name in MAILBOX.names:
+            assert field(name.encode(), n, ctypes.byref(size)) == MAILBOX.offset(name, n), name
+            assert size.value == MAILBOX.size(name, n), name
+        assert field(b"no_such_field", n, ctypes.byref(size)) == -1
+        last = MAILBOX.names[-1]
+        assert MAILBOX.offset(last, n) + MAILBOX.size(last, n) == stepplugin.box_doubles(n)
+    assert MAILBOX.names[-len(READ.names) :] == READ.names
+    for c in Command:
+        assert cmd(c.name.encode()) == int(c), c
+    assert cmd(b"NO_SUCH_COMMAND") == -1
+
+
+@needs_plugin
 def test_the_install_built_the_plugin() -> None:
     """``pip install -e .`` compiles it where a compiler is found (CI's machines have one)."""
     path = stepplugin.plugin_path()
@@ -32,6 +69,7 @@ def test_the_install_built_the_plugin() -> None:
         w.close()
 
 
+@needs_plugin
 def test_the_plugins_law_is_numpys_bit_for_bit() -> None:
     """One row of the law, ``bias + gain [q; qdot] + g``, against numpy's ``(gain * x).sum(-1)``
     (its pairwise order) on 5,000 random rows with magnitudes over eight decades."""
@@ -58,6 +96,7 @@ def test_the_plugins_law_is_numpys_bit_for_bit() -> None:
     assert mismatches == 0
 
 
+@needs_plugin
 def test_doubles_cross_the_plugin_arguments_exactly() -> None:
     """PyBullet passes a plugin's float arguments as float32; the int halves of a double's
     bits carry it exactly."""
@@ -68,6 +107,7 @@ def test_doubles_cross_the_plugin_arguments_exactly() -> None:
     assert np.array_equal(back, values) and np.signbit(back[-1])
 
 
+@needs_plugin
 def test_the_mailbox_reads_what_pybullets_own_calls_read() -> None:
     """After stepping with a law, the plugin's READ (one command, :meth:`World.after_step`)
     gives the values of the Python path's separate calls bit for bit (getJointStates,
@@ -99,16 +139,17 @@ def test_the_mailbox_reads_what_pybullets_own_calls_read() -> None:
         w.close()
 
 
+@needs_plugin
 def test_the_plugin_refuses_a_short_mailbox_and_reads_without_one() -> None:
     w = World(load_task("door"), PhysicsSettings(inner_loop="plugin"))
     try:
         n = len(w.robot.joints)
         short = np.zeros(stepplugin.box_doubles(n) - 1)
         address = np.array([short.ctypes.data], dtype=np.uint64).view(np.int32).tolist()
-        assert stepplugin.command(w.client, w.plugin, [stepplugin.BOX, *address, short.size]) < 0
-        assert stepplugin.command(w.client, w.plugin, [stepplugin.BOX, 0, 0, 0]) == 0  # dropped
-        assert stepplugin.command(w.client, w.plugin, [stepplugin.READ, 0, 1, -1]) < 0
-        assert stepplugin.command(w.client, w.plugin, [stepplugin.LAW, 5]) < 0
+        assert stepplugin.command(w.client, w.plugin, [Command.BOX, *address, short.size]) < 0
+        assert stepplugin.command(w.client, w.plugin, [Command.BOX, 0, 0, 0]) == 0  # dropped
+        assert stepplugin.command(w.client, w.plugin, [Command.READ, 0, 1, -1]) < 0
+        assert stepplugin.command(w.client, w.plugin, [Command.LAW, 5]) < 0
     finally:
         w.close()
 
@@ -120,8 +161,8 @@ def _rollouts(task: str, robot: str, inner_loop: str, seed: int) -> object:
     try:
         assert all((w.plugin is not None) == (inner_loop == "plugin") for w in worlds)
         plan = Learner(cfg, t.target, 3, n_dims=6 if t.learn_torques else 3, seed=seed).plan()
-        return run_rollouts(worlds, spec.kinematics(), plan, cfg.rollout, cfg.controller,
-                            cfg.policy)  # fmt: skip
+        batch = WorldBatch(worlds)
+        return run_rollouts(batch, spec.kinematics(), plan, cfg.rollout, cfg.controller, cfg.policy)
     finally:
         for w in worlds:
             w.close()
@@ -130,6 +171,7 @@ def _rollouts(task: str, robot: str, inner_loop: str, seed: int) -> object:
 PAIRS = [("door", "lwr4"), ("knob_door", "lwr4"), ("cabinet_door", "iiwa"), ("drawer", "panda")]
 
 
+@needs_plugin
 @pytest.mark.parametrize(("task", "robot"), PAIRS)
 def test_rollouts_are_the_same_on_both_paths(task: str, robot: str) -> None:
     """Exploring roll-outs (noise, the controller, the latch freed and the door opened) with the
@@ -140,6 +182,7 @@ def test_rollouts_are_the_same_on_both_paths(task: str, robot: str) -> None:
     assert bool(a.success.any()) or float(a.max_opening.max()) > 0  # it did move something
 
 
+@needs_plugin
 def test_a_law_acts_only_for_its_steps() -> None:
     """Past the steps a law was sent for, a stepSimulation steps the bare world (no torques,
     no springs), as it does on the Python path: a flush or a benchmark's bare stepping."""
@@ -159,6 +202,7 @@ def test_a_law_acts_only_for_its_steps() -> None:
     assert np.array_equal(states["python"], states["plugin"])
 
 
+@needs_plugin
 @pytest.mark.slow
 def test_the_mechanism_checks_are_the_same_on_both_paths() -> None:
     for task, robot in (("cabinet_door", "lwr4"), ("knob_door", "panda")):
@@ -178,7 +222,7 @@ def test_without_the_plugin_the_python_loop_runs_and_says_so_once(
 ) -> None:
     monkeypatch.setattr(stepplugin, "plugin_path", lambda: None)
     monkeypatch.setattr(stepplugin, "_said", set())
-    with caplog.at_level(logging.WARNING, logger="torchdoor.sim.stepplugin"):
+    with caplog.at_level(logging.WARNING, logger="torchdoor.backends.pybullet.stepplugin"):
         worlds = [World(load_task("door")) for _ in range(2)]
     try:
         assert all(w.plugin is None for w in worlds)
@@ -191,11 +235,12 @@ def test_without_the_plugin_the_python_loop_runs_and_says_so_once(
         World(load_task("door"), PhysicsSettings(inner_loop="plugin"))
 
 
+@needs_plugin
 @pytest.mark.slow
 def test_learning_is_the_same_on_both_paths(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """A short learning run (2 experiments x 3 roll-outs, 2 workers) on each path: the same
     summary and weights."""
-    from torchdoor.learn import run
+    from torchdoor.apps.run import run
 
     out = {}
     for mode in ("python", "plugin"):
@@ -208,6 +253,7 @@ def test_learning_is_the_same_on_both_paths(tmp_path) -> None:  # type: ignore[n
     assert torch.equal(a.learner.weights, b.learner.weights)
 
 
+@needs_plugin
 @pytest.mark.slow
 def test_the_protocol_benchmark_times_both_paths_side_by_side() -> None:
     """``benchmarks/protocol_cost.py --paths python plugin``: one row per task with both wall

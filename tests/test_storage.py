@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from torchdoor.apps.replay import load_policy
 from torchdoor.config import ConfigError
-from torchdoor.replay import load_policy
 from torchdoor.storage import atomic_save, load_tensors
 
 RAN: list[str] = []

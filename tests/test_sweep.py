@@ -1,4 +1,4 @@
-"""torchdoor.sweep: the grid, trial ids, the tables, and a real (tiny) sweep on a local Ray."""
+"""torchdoor.apps.sweep: the grid, trial ids, the tables, and a real (tiny) sweep on a local Ray."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 import yaml
 
+from torchdoor.apps.sweep import main
+from torchdoor.apps.trials import Trial, TrialResult, aggregate, parse_grid, plan_trials
 from torchdoor.config import ConfigError
 from torchdoor.paths import TASKS_DIR
-from torchdoor.sweep import main
-from torchdoor.trials import Trial, TrialResult, aggregate, parse_grid, plan_trials
 
 
 def test_grid_is_parsed_and_checked() -> None:
@@ -40,7 +40,7 @@ def test_trials_are_the_cartesian_product_with_stable_distinct_ids() -> None:
 def test_a_trial_is_named_by_the_settings_it_resolves_to(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """An override that restates a default names the same trial as none; another value, or
     an edited settings file, a new one (a rerun must never reuse a trial of other settings)."""
-    from torchdoor.learner import DEFAULT_CONFIG, load_config
+    from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
     default = load_config()
     restated = f"learner.sigma2={default.learner.sigma2}"
@@ -100,7 +100,7 @@ def test_sweep_on_local_ray_records_failures_and_resumes(tmp_path: Path) -> None
 
 
 def test_search_space_is_checked_at_once(tmp_path: Path) -> None:
-    from torchdoor.search import load_space, score
+    from torchdoor.apps.search import load_space, score
 
     good = tmp_path / "space.yaml"
     good.write_text("learner.sigma2: {uniform: [30, 60]}\nlearner.decay: {choice: [0.95, 0.97]}\n")
@@ -161,7 +161,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
     before its first checkpoint is cleared."""
     from interrupting import interrupt_simulator_at
 
-    from torchdoor.trials import execute, run_trial
+    from torchdoor.apps.trials import execute, run_trial
 
     (trial,) = plan_trials(["door"], [0], [], [], experiments=2, rollouts=3)
     straight = tmp_path / "straight"
@@ -187,7 +187,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
     stale = out / "trials" / "stale"
     stale.mkdir()
     (stale / "events.out.tfevents.0.stale").write_bytes(b"partial")
-    from torchdoor.trials import _clear_attempt
+    from torchdoor.apps.trials import _clear_attempt
 
     _clear_attempt(stale)
     assert list(stale.iterdir()) == []
@@ -197,7 +197,7 @@ def test_a_trial_left_by_a_killed_attempt_continues_and_leaves_no_duplicate_curv
 @pytest.mark.xdist_group("ray")  # one Ray at a time (ports, sockets) under -n
 def test_a_sweep_without_address_leaves_a_running_cluster_alone(tmp_path: Path) -> None:
     """With a cluster up on this machine (``ray start --head --block``, its own RAY_TMPDIR),
-    ``torchdoor.sweep`` without ``--address`` starts a local Ray of its own (it used to join
+    ``torchdoor.apps.sweep`` without ``--address`` starts a local Ray of its own (it used to join
     that cluster and fail: 'num_cpus and num_gpus must not be provided'), and the sweep's
     results record Ray's node id beside the host."""
     import os

@@ -31,9 +31,9 @@ class ControllerConfig:
 
     Attributes:
         kp: translational gain, Kp = kp * I (N per m/s); paper: 50.
-        ko: rotational gain, Ko = ko * I (N m per rad/s); paper: 50. At a 20 Hz outer loop a
-            speed law on the damped wrist (a tool torque M turns it at ~M / D) is stable only
-            for ko below D (~1 N m s/rad with the wrist armature): 0.5.
+        ko: rotational gain, Ko = ko * I (N m per rad/s); paper: 50. At a 20 Hz outer loop the
+            torque law (11) is stable only for ko below the wrist's damping D (~1 N m s/rad
+            with the wrist armature).
         v_d: desired tool speed (m/s); unstated in the paper.
         omega_d: desired tool angular speed (rad/s); unstated.
         lam: bandwidth of the translational direction filter (5), per metre of motion.
@@ -44,40 +44,30 @@ class ControllerConfig:
             consecutive outer steps, and stops once below ``v_off`` for ``n_off`` steps (m/s).
         n_on, n_off: the dwell times of that moving test (outer steps).
         gamma_on: weight of the angular speed (m/rad) in the moving test's speed, where the
-            controller applies torques (``torques``): a knob turned in place moves the tool
-            by no distance at all. Force-only controllers test the tool speed alone.
+            controller applies torques (``torques``). Force-only controllers test the tool
+            speed alone.
         null_stiffness: posture stiffness toward the preferred pose (N m/rad).
         null_damping: posture damping (N m s/rad).
         pinv_damping: damping of the pseudo-inverse in the null-space projector.
         torques: let the controller apply torques (11) too (otherwise forces only, as in the
             paper's experiments). Tasks that learn torques (``learn_torques``) switch it on for
-            themselves (:func:`torchdoor.sim.rollout.run_rollouts`): what a mechanism needs is
-            a property of the mechanism, not a learner-wide setting.
+            themselves (:func:`torchdoor.rollout.episode.run_rollouts`).
         power_gate: count only motions the robot drives as "moving": the tool must move along
-            the force applied in the previous outer step (F . v > 0). A handle springing back
+            the force applied in the previous outer step (F·v > 0). A handle springing back
             against the robot's push moves the tool against the force and is not amplified.
         ki: integral gain of the translational speed law (N per m of speed error integrated over
             time; 0 = the paper's proportional law (6); 150 adds 7.5 N/s at 0.05 m/s below
             v_d). While a motion is detected the push along ``d`` grows by ``ki * (v_d -
             speed) * dt`` per outer step (never below 0, at most ``max_force``) and drops to
-            zero once the motion stops: a motion that the arm's own joint damping holds well
-            below ``v_d`` (the proportional law alone gives ``kp v_d`` = 10 N at standstill)
-            is still driven to ``v_d``. Where the controller applies torques (``torques``),
+            zero once the motion stops. Where the controller applies torques (``torques``),
             the term grows only while the tool itself translates (the moving test on ``speed``
-            alone): a knob turned in place is a motion with no translational speed, whose
-            full speed error would otherwise wind the push up to ``max_force`` against the
-            still-latched mechanism.
+            alone).
         force_on_translation: where the controller applies torques (``torques``), its force
             (6) acts only while the tool itself translates (the moving test on ``speed`` alone,
-            as for ``ki``); the torque (11) follows the combined test. A knob turned in place
-            moves the tool by fractions of a millimetre, and (6) pushed ``kp v_d`` = 10 N along
-            the direction filtered from that parasitic motion: traced on drawer knob seed 3,
-            experiment 18, +10 N *into* the drawer front in every exploration after the first
-            opening, which cancelled the pull that opens the unlatched drawer (the knob at its
-            stop in 14 of 15 roll-outs, the drawer at most 0.034 of 0.15 m in 14). ``False``:
-            (6) acts whenever the combined test says "moving". The policy's force yields to
-            the motion (``PolicyConfig.yield_to_motion``) under the same test. Force-only
-            controllers are unaffected.
+            as for ``ki``); the torque (11) follows the combined test. ``False``: (6) acts
+            whenever the combined test says "moving". The policy's force yields to the motion
+            (``PolicyConfig.yield_to_motion``) under the same test. Force-only controllers are
+            unaffected.
     """
 
     kp: float = 50.0

@@ -54,9 +54,8 @@ class CostConfig:
     Attributes:
         speed_weight: w_v of the intermediate cost (paper: 10), per m/s.
         fail_weight: w_f of the failure term (paper: 10), per fraction of the target.
-        control_weight: R of the control cost in (13), per N^2 s. Among roll-outs that move
-            nothing it prefers the smaller forces, so the policy does not drift into pushing
-            ever harder against a stop.
+        control_weight: R of the control cost in (13), per N^2 s, on the policy's share of
+            the wrench.
         force_weight: R_F of the force cost of an opening in an experiment's refinement, per
             N^2 s (:func:`opening_force_costs`); 0 = off (the paper's costs).
     """

@@ -9,9 +9,10 @@ What a learner hands a simulator and gets back, and the settings both sides read
   the simulator's step, solver and grasp settings;
 * the fault codes ``FAULT_*`` and their names :data:`FAULT_NAMES`.
 
-:mod:`torchdoor.learner` depends on this module, never on :mod:`torchdoor.sim`; the simulator
-(:mod:`torchdoor.sim.rollout`, :mod:`torchdoor.sim.world`) implements it and re-exports these
-names for existing imports.
+:mod:`torchdoor.training.algorithm` depends on this module, never on :mod:`torchdoor.sim`; the
+simulator
+(:mod:`torchdoor.rollout.episode`, :mod:`torchdoor.backends.pybullet.world`) implements
+it and re-exports these names for existing imports.
 """
 
 from __future__ import annotations
@@ -219,12 +220,13 @@ class PhysicsSettings:
 
     Attributes:
         solver_iterations: constraint-solver iterations per step.
-        gravity: m/s^2 along -z.
+        gravity: gravitational acceleration along -z (m/s^2).
         grasp_max_force: force cap of the grasp constraint, N.
         inner_loop: where the inner loop (1)-(2), the mechanism's springs and latch run:
-            ``auto`` — inside PyBullet (torchdoor's step plugin) where it loads, in Python
-            otherwise (said once); ``plugin`` — inside PyBullet or an error; ``python``. Both
-            paths give the same roll-outs bit for bit; the plugin steps faster.
+            ``auto``, ``plugin`` or ``python``. ``auto`` — inside PyBullet (torchdoor's step
+            plugin) where it loads, in Python otherwise (said once); ``plugin`` — inside
+            PyBullet or an error; ``python`` — in Python. Both paths give the same roll-outs
+            bit for bit; the plugin steps faster.
     """
 
     solver_iterations: int = 30

@@ -1,6 +1,6 @@
 // torchdoor's inner loop (1)-(2) inside PyBullet: a physics-server plugin whose pre-tick callback
-// runs, before every simulation step of its client, what torchdoor.sim.world.step_worlds and
-// torchdoor.sim.mechanism.Mechanism.pre_step do in Python:
+// runs, before every simulation step of its client, what torchdoor.backends.pybullet.world.step_worlds and
+// torchdoor.backends.pybullet.mechanism.Mechanism.pre_step do in Python:
 //
 //   arm:       tau = clip(bias + gain [q; qdot] + g(q) - guard, -limit, limit), set as torques,
 //              g(q) PyBullet's inverse dynamics at zero velocity and acceleration, the guard
@@ -15,8 +15,10 @@
 // is the same bit for bit on either path; compile with -ffp-contract=off (no fused multiply-add).
 //
 // The law and the state travel through a mailbox: a numpy array of doubles that Python owns and
-// hands over once (BOX; the physics server runs in Python's process, DIRECT or GUI), laid out
-// for an arm of n joints as
+// hands over once (BOX; the physics server runs in Python's process, DIRECT or GUI). Its layout
+// is BOX_LAYOUT below, and the commands are enum Command: the same names as Python's
+// torchdoor/backends/pybullet/layout.py (MAILBOX, READ, Command), which a test compares with
+// torchdoor_field() and torchdoor_command() of the compiled plugin. For an arm of n joints:
 //   [0, n)              bias           (Python writes; LAW copies it)
 //   [n, n + 2n^2)       gain (n, 2n), row-major
 //   P = n + 2n^2:
@@ -57,7 +59,70 @@
 #include "plugins/b3PluginContext.h"
 
 #define MAX_JOINTS 16
-#define BOX_DOUBLES(n) (2 * (n) * (n) + 5 * (n) + 19)
+
+enum Command
+{
+	CMD_ARM = 1,
+	CMD_MECHANISM = 2,
+	CMD_LAW = 3,
+	CMD_LATCH = 4,
+	CMD_QUERY = 5,
+	CMD_OFF = 6,
+	CMD_LIMITS = 7,
+	CMD_BOX = 8,
+	CMD_READ = 9,
+};
+static const char* const COMMAND_NAMES[] = {
+	"", "ARM", "MECHANISM", "LAW", "LATCH", "QUERY", "OFF", "LIMITS", "BOX", "READ"};
+
+// the mailbox, field by field: a + b n + c n^2 doubles each, in this order (READ writes from
+// "opening" on)
+struct Field
+{
+	const char* name;
+	int a, b, c;
+};
+static const struct Field BOX_LAYOUT[] = {
+	{"bias", 0, 1, 0},
+	{"gain", 0, 0, 2},
+	{"pre_q", 0, 1, 0},
+	{"pre_qd", 0, 1, 0},
+	{"opening", 1, 0, 0},
+	{"handle", 1, 0, 0},
+	{"tool", 3, 0, 0},
+	{"grip_origin", 3, 0, 0},
+	{"grip_quat", 4, 0, 0},
+	{"q", 0, 1, 0},
+	{"qd", 0, 1, 0},
+	{"reaction", 6, 0, 0},
+	{"latched", 1, 0, 0},
+};
+#define N_FIELDS ((int)(sizeof(BOX_LAYOUT) / sizeof(BOX_LAYOUT[0])))
+
+// where field `name` starts in the mailbox of an n-joint arm (its size in *size); -1 if none
+static int field_offset(const char* name, int n, int* size)
+{
+	int at = 0;
+	for (int i = 0; i < N_FIELDS; i++)
+	{
+		const struct Field* f = &BOX_LAYOUT[i];
+		int len = f->a + f->b * n + f->c * n * n;
+		if (!strcmp(f->name, name))
+		{
+			if (size) *size = len;
+			return at;
+		}
+		at += len;
+	}
+	return -1;
+}
+
+static int box_doubles(int n)
+{
+	int size = 0;
+	return field_offset("latched", n, &size) + size;
+}
+#define BOX_DOUBLES(n) box_doubles(n)
 
 struct Arm
 {
@@ -184,7 +249,7 @@ static void arm_step(b3PhysicsClientHandle c, struct Arm* a, double* box)
 		x[j] = s.m_jointPosition;
 		x[n + j] = s.m_jointVelocity;
 	}
-	if (box) memcpy(box + n + 2 * n * n, x, 2 * n * sizeof(double));
+	if (box) memcpy(box + field_offset("pre_q", n, 0), x, 2 * n * sizeof(double));  // pre_q, pre_qd
 	double zeros[MAX_JOINTS] = {0};
 	b3SharedMemoryCommandHandle id =
 		b3CalculateInverseDynamicsCommandInit2(c, a->body, x, n, zeros, zeros, n);
@@ -278,24 +343,29 @@ static int read_state(b3PhysicsClientHandle c, struct State* s, int tool_link, i
 					  int constraint)
 {
 	const int n = s->arm.n;
-	double* r = s->box + n + 2 * n * n + 2 * n;
+	double* box = s->box;
+	// the READ fields of BOX_LAYOUT, by name
+	double* q = box + field_offset("q", n, 0);
+	double* qd = box + field_offset("qd", n, 0);
+	double* f = box + field_offset("reaction", n, 0);
 	b3SharedMemoryStatusHandle st =
 		b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, s->latch.body));
 	struct b3JointSensorState js;
 	if (!b3GetJointState(c, st, s->latch.opening, &js)) return -1;
-	r[0] = js.m_jointPosition;
+	box[field_offset("opening", n, 0)] = js.m_jointPosition;
 	if (!b3GetJointState(c, st, s->latch.handle, &js)) return -1;
-	r[1] = js.m_jointPosition;
-	if (link_frame(c, s->arm.body, tool_link, r + 2, 0) < 0) return -1;
-	if (link_frame(c, s->latch.body, grip_link, r + 5, r + 8) < 0) return -1;
+	box[field_offset("handle", n, 0)] = js.m_jointPosition;
+	if (link_frame(c, s->arm.body, tool_link, box + field_offset("tool", n, 0), 0) < 0) return -1;
+	if (link_frame(c, s->latch.body, grip_link, box + field_offset("grip_origin", n, 0),
+				   box + field_offset("grip_quat", n, 0)) < 0)
+		return -1;
 	st = b3SubmitClientCommandAndWaitStatus(c, b3RequestActualStateCommandInit(c, s->arm.body));
 	for (int j = 0; j < n; j++)
 	{
 		if (!b3GetJointState(c, st, s->arm.joints[j], &js)) return -1;
-		r[12 + j] = js.m_jointPosition;
-		r[12 + n + j] = js.m_jointVelocity;
+		q[j] = js.m_jointPosition;
+		qd[j] = js.m_jointVelocity;
 	}
-	double* f = r + 12 + 2 * n;
 	memset(f, 0, 6 * sizeof(double));
 	if (constraint >= 0)
 	{
@@ -304,12 +374,27 @@ static int read_state(b3PhysicsClientHandle c, struct State* s, int tool_link, i
 		if (!b3GetStatusUserConstraintState(st, &cs)) return -1;
 		for (int k = 0; k < cs.m_numDofs && k < 6; k++) f[k] = cs.m_appliedConstraintForces[k];
 	}
-	f[6] = s->latch.latched;
+	box[field_offset("latched", n, 0)] = s->latch.latched;
 	return 0;
 }
 
 extern "C"
 {
+	// the layout by name, for the test that Python's table agrees: a field's offset in the
+	// mailbox of an n-joint arm (its size in *size), -1 if there is none
+	B3_SHARED_API int torchdoor_field(const char* name, int n, int* size)
+	{
+		return field_offset(name, n, size);
+	}
+
+	// a command's number by its name, -1 if there is none
+	B3_SHARED_API int torchdoor_command(const char* name)
+	{
+		for (int i = 1; i < (int)(sizeof(COMMAND_NAMES) / sizeof(COMMAND_NAMES[0])); i++)
+			if (!strcmp(COMMAND_NAMES[i], name)) return i;
+		return -1;
+	}
+
 	B3_SHARED_API int initPlugin_torchdoor_step(struct b3PluginContext* context)
 	{
 		struct State* s = new State;
@@ -343,7 +428,7 @@ extern "C"
 		if (!s || args->m_numInts < 1) return -1;
 		switch (args->m_ints[0])
 		{
-			case 1:  // ARM
+			case CMD_ARM:
 			{
 				int n = args->m_numInts >= 3 ? args->m_ints[2] : -1;
 				if (n < 1 || n > MAX_JOINTS || args->m_numInts != 3 + n) return -1;
@@ -361,7 +446,7 @@ extern "C"
 				s->active = 1;
 				return 0;
 			}
-			case 2:  // MECHANISM
+			case CMD_MECHANISM:
 			{
 				if (args->m_numInts < 5) return -1;
 				int ns = args->m_ints[4];
@@ -396,22 +481,23 @@ extern "C"
 				s->has_latch = 1;
 				return 0;
 			}
-			case 3:  // LAW
+			case CMD_LAW:
 			{
 				int n = s->arm.n;
 				if (args->m_numInts != 2 || n < 1 || !s->box) return -1;
 				const double* box = s->box;
 				for (int i = 0; i < n; i++)
 				{
-					s->arm.bias[i] = box[i];
-					memcpy(s->arm.gain[i], box + n + 2 * n * i, 2 * n * sizeof(double));
+					s->arm.bias[i] = box[field_offset("bias", n, 0) + i];
+					memcpy(s->arm.gain[i], box + field_offset("gain", n, 0) + 2 * n * i,
+						   2 * n * sizeof(double));
 				}
 				s->arm.has_law = 1;
 				s->remaining = args->m_ints[1];
 				s->active = 1;
 				return 0;
 			}
-			case 7:  // LIMITS
+			case CMD_LIMITS:
 			{
 				int n = s->arm.n;
 				if (n < 1 || args->m_numInts != 2 + 2 * 3 * n) return -1;
@@ -425,16 +511,16 @@ extern "C"
 				s->arm.guard_on = args->m_ints[1];
 				return 0;
 			}
-			case 4:  // LATCH
+			case CMD_LATCH:
 			{
 				if (args->m_numInts != 3) return -1;
 				s->latch.latched = args->m_ints[1];
 				s->latch.enabled = args->m_ints[2];
 				return 0;
 			}
-			case 5:  // QUERY
+			case CMD_QUERY:
 				return s->latch.latched;
-			case 8:  // BOX
+			case CMD_BOX:
 			{
 				int n = s->arm.n;
 				if (args->m_numInts != 4 || n < 1) return -1;
@@ -449,10 +535,10 @@ extern "C"
 				s->box = (double*)(uintptr_t)(lo | (hi << 32));
 				return 0;
 			}
-			case 9:  // READ
+			case CMD_READ:
 				if (args->m_numInts != 4 || !s->box || !s->has_latch) return -1;
 				return read_state(c, s, args->m_ints[1], args->m_ints[2], args->m_ints[3]);
-			case 6:  // OFF
+			case CMD_OFF:
 				s->active = 0;
 				return 0;
 		}

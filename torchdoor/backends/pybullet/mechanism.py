@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from torchdoor.sim.task import BodySpec, JointSpec, TaskSpec
+from torchdoor.backends.pybullet.layout import Command
+from torchdoor.tasks.schema import BodySpec, JointSpec, TaskSpec
 
 
 def _box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -191,13 +192,13 @@ class Mechanism:
     def use_plugin(self, plugin: int) -> None:
         """Hand the springs and the latch to the step plugin loaded in this client: it runs
         :meth:`pre_step` before every step it acts in, and holds the latch's state."""
-        from torchdoor.sim import stepplugin
+        from torchdoor.backends.pybullet import stepplugin
 
         springs = self._springs
         spec = self.task.opening
         values = [*(k for _, k, _ in springs), *(r for _, _, r in springs), self._threshold,
                   self._relatch_below, self.task.latch.play, spec.lower, spec.upper]  # fmt: skip
-        ints = [stepplugin.MECHANISM, self.body, self.opening_joint, self.handle_joint,
+        ints = [Command.MECHANISM, self.body, self.opening_joint, self.handle_joint,
                 len(springs), *(j for j, _, _ in springs), int(self.latch_enabled),
                 *stepplugin.as_ints(values)]  # fmt: skip
         if stepplugin.command(self.client, plugin, ints) < 0:
@@ -210,18 +211,18 @@ class Mechanism:
         """Whether the latch holds the opening joint (the plugin's state where it runs)."""
         if self._plugin is None:
             return self._latched
-        from torchdoor.sim import stepplugin
+        from torchdoor.backends.pybullet import stepplugin
 
-        return bool(stepplugin.command(self.client, self._plugin, [stepplugin.QUERY]))
+        return bool(stepplugin.command(self.client, self._plugin, [Command.QUERY]))
 
     @latched.setter
     def latched(self, value: bool) -> None:
         self._latched = value
         if self._plugin is not None:
-            from torchdoor.sim import stepplugin
+            from torchdoor.backends.pybullet import stepplugin
 
             stepplugin.command(
-                self.client, self._plugin, [stepplugin.LATCH, int(value), int(self.latch_enabled)]
+                self.client, self._plugin, [Command.LATCH, int(value), int(self.latch_enabled)]
             )
 
     # ------------------------------------------------------------------ state

@@ -38,15 +38,12 @@ class PolicyConfig:
         scale_by_phase: multiply the profile by s as (15) literally does (the fit (21) does not).
         gamma: weight of angular distance in nu (22), m/rad.
         time_speed: distance credited per second whatever the motion (m/s), so that nu always
-            grows: where a roll-out stood still, its distance table would be flat and a
-            millimetre of jitter would jump the phase across the whole flat stretch; with it,
-            stretches without motion align by time and motion (~v_d) still dominates.
-        max_phase_lag: the auxiliary phase advances at least at ``1 / max_phase_lag`` of the
-            canonical rate (18) from wherever it is; 0 disables. Without it a robot that does not
-            move never advances its phase and repeats one force for the whole roll-out.
-        max_phase_lead: the auxiliary phase advances at most ``max_phase_lead`` times the
-            canonical rate; 0 disables. Aligned to stored roll-outs that wandered, (22) can
-            otherwise throw a roll-out to the end of its profile within a few hundred ms.
+            grows: stretches without motion align by time, and motion (~v_d) still dominates.
+        max_phase_lag: lower bound on the auxiliary phase's rate: it advances at least at
+            ``1 / max_phase_lag`` of the canonical rate (18) from wherever it is
+            (dimensionless, >= 1; 0 disables).
+        max_phase_lead: upper bound on the auxiliary phase's rate, as a multiple of the
+            canonical rate (18) (dimensionless, >= 1; 0 disables).
         phase_alignment: use the distance-based auxiliary phase (22); ``False`` uses time.
         blend: how the controller's wrench combines with the learned one while moving:
             ``switch`` replaces it (Algorithm 1 as printed), ``add`` superposes it on the learned
@@ -59,11 +56,7 @@ class PolicyConfig:
             (the grasp's initial approach axis, fixed in the base frame): ``whole`` (all of
             it), ``across`` (only its part across the face: the component along the axis is
             dropped) or ``no_push_in`` (all but a push into the face: a pull away from it
-            stays). A handle's unlatching travel ends at its stop, where its direction has
-            turned with its arc (a lever lifted 0.4 rad moves 0.4 rad into the face): holding
-            that push whole presses the mechanism into its frame, against a pull that opens
-            it; ``across`` also drops the pull that keeps a released flap or door coming
-            toward the robot. Which way along the face normal the mechanism opens is left to
+            stays). Which way along the face normal the mechanism opens is left to
             exploration.
         explore_with_controller: the controller drives detected motions during exploration
             (the paper); ``False`` explores with noise alone.

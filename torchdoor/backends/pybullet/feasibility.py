@@ -3,8 +3,8 @@
 :func:`check_mechanism` simulates what a latched mechanism must do for the paper's method to
 apply (Sec. II and IV) and returns the checks it failed, each with its name, its figure and what
 went wrong. ``tests/test_mechanisms.py`` runs it on every shipped task and variant for every
-shipped arm, and ``torchdoor.generate`` keeps only the sampled mechanisms it passes, so the tests
-and the generator cannot drift apart. The checks, in order (names as in :data:`CHECKS`):
+shipped arm, and ``torchdoor.apps.generate`` keeps only the sampled mechanisms it passes, so the
+tests and the generator cannot drift apart. The checks, in order (names as in :data:`CHECKS`):
 
 * ``reach`` — the arm grasps the grip point (``World`` finds the configuration), the grasp error
   after a reset is below 0.1 mm, every joint is at least 0.3 rad from its limit, the mechanism is
@@ -25,8 +25,8 @@ and the generator cannot drift apart. The checks, in order (names as in :data:`C
 * ``knob_cannot_be_forced`` (tasks that learn torques) — 8 N in any of six directions leaves a
   knob latched: only a torque turns it;
 * ``capped_torque_unlatches`` (tasks that learn torques) — the torque cap of a torque task
-  (:func:`torchdoor.sim.rollout.safe_torque`) turns the knob past its threshold with every joint
-  below its speed limit.
+  (:func:`torchdoor.rollout.outer_step.safe_torque`) turns the knob past its threshold with
+  every joint below its speed limit.
 
 Forces are applied at the grip point as ``tau = J^T F`` (PyBullet's tool Jacobian) on top of
 gravity compensation through :meth:`World.inner_step` at the robot's inner-loop damping; the
@@ -44,11 +44,11 @@ import numpy as np
 import pybullet as pb
 import torch
 
+from torchdoor.backends.pybullet.world import GraspError, World
 from torchdoor.controller import ControllerConfig, OuterLoop, joint_torque, posture_torque
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.sim.rollout import safe_torque
-from torchdoor.sim.task import TaskSpec
-from torchdoor.sim.world import GraspError, World
+from torchdoor.rollout.outer_step import safe_torque
+from torchdoor.tasks.schema import TaskSpec
 
 OUTER_DT = 0.05  # s, paper Sec. IV
 GRASP_MARGIN = 0.3  # rad: every joint this far from its limit in the grasp configuration

@@ -2,9 +2,9 @@
 
 :class:`BatchedSimulator` splits the E roll-outs of a learning cycle into shares, one per worker.
 A worker owns its share's PyBullet clients (created inside the worker, ``spawn`` start method) and
-runs whole roll-outs there with :func:`torchdoor.sim.rollout.run_rollouts`; only the plan and the
-recorded signals cross the process boundary (as numpy arrays). All randomness lives in the
-learner's plan and a world is reset before each roll-out, so a roll-out does not depend on which
+runs whole roll-outs there with :func:`torchdoor.rollout.episode.run_rollouts`; only the
+plan and the recorded signals cross the process boundary (as numpy arrays). All randomness lives in
+the learner's plan and a world is reset before each roll-out, so a roll-out does not depend on which
 world runs it: each call deals the E roll-outs to the workers so that their predicted lengths (the
 same experiments' lengths in the last call of the same kind, greedy or exploring) balance
 (:func:`balanced_shares`), and the results come back in experiment order. With ``n_workers=0``
@@ -25,40 +25,23 @@ import multiprocessing as mp
 import os
 import time
 import traceback
-from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
 import torch
 
-from torchdoor.agent import PolicyConfig
-from torchdoor.controller import ControllerConfig
-from torchdoor.interface import RolloutPlan
-from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.sim.rollout import RolloutConfig, RolloutResult, run_rollouts
-from torchdoor.sim.task import TaskSpec
-from torchdoor.sim.world import PhysicsSettings, World
+from torchdoor.backends.pybullet.batch import WorldBatch
+from torchdoor.backends.pybullet.world import World
+from torchdoor.interface import RolloutPlan, RolloutResult
+from torchdoor.rollout.episode import run_rollouts
+from torchdoor.rollout.protocol import SimSetup
 
 log = logging.getLogger(__name__)
 
 
 class WorkerError(RuntimeError):
     """A simulation worker failed; the message carries the worker's traceback."""
-
-
-@dataclass(frozen=True)
-class SimSetup:
-    """Everything a worker needs to build its worlds and run roll-outs (picklable).
-
-    ``robot``: the arm (default: the LWR4's robot file)."""
-
-    task: TaskSpec
-    physics: PhysicsSettings
-    rollout: RolloutConfig
-    controller: ControllerConfig
-    policy: PolicyConfig
-    robot: RobotSpec = field(default_factory=load_robot)
 
 
 def _plan_to_numpy(plan: RolloutPlan) -> dict[str, Any]:
@@ -100,7 +83,7 @@ class _LocalShare:
             raise ValueError(f"plan has {plan.n_worlds} worlds, this share {len(self.worlds)}")
         s = self.setup
         worlds = self.worlds[: plan.n_worlds]
-        return run_rollouts(worlds, self.kin, plan, s.rollout, s.controller, s.policy)
+        return run_rollouts(WorldBatch(worlds), self.kin, plan, s.rollout, s.controller, s.policy)
 
     def close(self) -> None:
         for w in self.worlds:

@@ -15,12 +15,18 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
+from torchdoor.backends.pybullet import grasp, stepplugin
+from torchdoor.backends.pybullet.arm import Robot
+from torchdoor.backends.pybullet.layout import AFTER_STEP, Command
+from torchdoor.backends.pybullet.mechanism import (
+    Mechanism,
+    mechanism_base_pose,
+    write_mechanism_urdf,
+)
 from torchdoor.interface import PhysicsSettings, RolloutConfig  # PhysicsSettings re-exported
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.sim import grasp, stepplugin
-from torchdoor.sim.mechanism import Mechanism, mechanism_base_pose, write_mechanism_urdf
-from torchdoor.sim.robot import Robot
-from torchdoor.sim.task import TaskSpec
+from torchdoor.rollout.outer_step import inner_loop_law
+from torchdoor.tasks.schema import TaskSpec, approach_axis, yaw_matrix
 
 _SEARCHED: dict[tuple, tuple[np.ndarray, grasp.GraspMargin]] = {}
 """Grasps found by the seed search of :meth:`World.find_grasp`, per (task, robot, margin,
@@ -32,22 +38,9 @@ class GraspError(RuntimeError):
     """No arm configuration reaches the task's handle within the tolerances."""
 
 
-def _yaw_matrix(task: TaskSpec) -> np.ndarray:
-    yaw = math.radians(task.yaw_deg)
-    return np.array(
-        [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
-    )
-
-
-def approach_axis(task: TaskSpec) -> np.ndarray:
-    """The grasp's approach axis (3,), unit, base frame: the normal into the mechanism's face."""
-    z = _yaw_matrix(task) @ np.asarray(task.grasp.approach, dtype=float)
-    return z / np.linalg.norm(z)
-
-
 def _tool_orientation(task: TaskSpec) -> list[float]:
     """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
-    rot = _yaw_matrix(task)
+    rot = yaw_matrix(task)
     z = approach_axis(task)
     x = rot @ np.asarray(task.grasp.tool_x, dtype=float)
     x -= z * (x @ z)
@@ -131,7 +124,7 @@ class World:
         # the inner loop inside PyBullet (physics.inner_loop), where the step plugin loads
         self.plugin = stepplugin.load(self.client, self.physics.inner_loop)
         if self.plugin is not None:
-            arm = [stepplugin.ARM, self.robot.body, len(self.robot.joints), *self.robot.joints]
+            arm = [Command.ARM, self.robot.body, len(self.robot.joints), *self.robot.joints]
             if stepplugin.command(self.client, self.plugin, arm) < 0:
                 raise stepplugin.PluginError("the step plugin refused the arm")
             self.mechanism.use_plugin(self.plugin)
@@ -141,6 +134,8 @@ class World:
         self._arm = (self.robot.body, self.robot.joints, self.robot._zeros, self.client)
         self._pre_step = self.mechanism.pre_step
         self._dt = self.dt
+        self._after = AFTER_STEP.slices(len(self.robot.joints))
+        self._after_length = AFTER_STEP.length(len(self.robot.joints))
 
     def _finite(self) -> bool:
         tool, _ = self.robot.tool_pose()
@@ -322,23 +317,29 @@ class World:
         return tuple(-x for x in f)
 
     def after_step(self) -> np.ndarray:
-        """The state the roll-out checks after an outer step, one row (15 + 2n,): the
-        mechanism's opening and handle (2), the tool point (3) and the grip point (3) in the
-        world frame (m), the arm's q (n) rad and qdot (n) rad/s, :meth:`grip_wrench` (6), and
-        whether the latch holds (1: 1.0 or 0.0). With the plugin, one command reads it all
-        (the same values as the separate calls of the Python path)."""
+        """The state the roll-out checks after an outer step, one row laid out as
+        :data:`~torchdoor.backends.pybullet.layout.AFTER_STEP` (15 + 2n values): the
+        mechanism's opening and handle, the tool point and the grip point in the world frame
+        (m), the arm's q (rad) and qdot (rad/s), :meth:`grip_wrench`, and whether the latch
+        holds (1.0 or 0.0). With the plugin, one command reads it all (the same values as the
+        separate calls of the Python path)."""
+        row = np.empty(self._after_length)
+        at = self._after
         if self.plugin is None:
-            o, h, _, _ = self.mechanism.joint_positions()
-            tool, _ = self.robot.tool_pose()
-            grip, _ = self.mechanism.grip_pose()
-            q, qd = self.joint_state()
-            return np.array([o, h, *tool, *grip, *q, *qd, *self.grip_wrench(),
-                             float(self.mechanism.latched)])  # fmt: skip
+            opening, handle, _, _ = self.mechanism.joint_positions()
+            row[at["opening"]], row[at["handle"]] = opening, handle
+            row[at["tool"]] = self.robot.tool_pose()[0]
+            row[at["grip"]] = self.mechanism.grip_pose()[0]
+            row[at["q"]], row[at["qd"]] = self.joint_state()
+            row[at["grip_wrench"]] = self.grip_wrench()
+            row[at["latched"]] = float(self.mechanism.latched)
+            return row
         a = self._box.read(self.robot.tool_link, self.mechanism.grip_link, self.constraint)
-        n = len(self.robot.joints)
-        grip, _ = self.mechanism.grip_from_link(a[5:8], a[8:12])
-        wrench = -a[12 + 2 * n : 18 + 2 * n] if self.constraint is not None else np.zeros(6)
-        return np.concatenate([a[0:5], grip, a[12 : 12 + 2 * n], wrench, a[18 + 2 * n :]])
+        for name in ("opening", "handle", "tool", "q", "qd", "latched"):
+            row[at[name]] = a[name]
+        row[at["grip"]] = self.mechanism.grip_from_link(a["grip_origin"], a["grip_quat"])[0]
+        row[at["grip_wrench"]] = -a["reaction"] if self.constraint is not None else 0.0
+        return row
 
     def grasp_error(self) -> float:
         """Distance (m) between the tool and the grip point: grasp slip."""
@@ -356,43 +357,6 @@ class World:
     def __del__(self) -> None:  # pragma: no cover - best effort
         with contextlib.suppress(Exception):
             self.close()
-
-
-def inner_loop_law(
-    tau_c: np.ndarray,
-    damping: np.ndarray,
-    posture: tuple[np.ndarray, np.ndarray, float, float] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The inner loop (1)-(2) with null-space pose keeping (12) as an affine law in (q, qdot).
-
-    With ``q_d = q`` the stiffness term of (1) vanishes and the commanded torque of world k is
-
-        tau_k = tau_c,k - D qdot + N_k^T (stiffness (q_pref,k - q) - damping_n qdot) + g(q)
-              = bias_k + gain_k [q; qdot] + g(q),
-
-    with ``bias_k = tau_c,k + stiffness N_k^T q_pref,k`` and
-    ``gain_k = [-stiffness N_k^T | -damping_n N_k^T - diag(D)]``: everything that is constant
-    over an outer period is folded once, so each inner step is one batched product.
-
-    Args:
-        tau_c: outer-loop joint torques (K, n) N m, held for the outer period.
-        damping: joint damping D (n,) N m s/rad.
-        posture: ``(N^T (K, n, n), q_pref (K, n) rad, stiffness N m/rad, damping N m s/rad)``
-            with the projectors held from the outer loop, or ``None``.
-
-    Returns:
-        ``bias`` (K, n) N m and ``gain`` (K, n, 2n) (N m/rad | N m s/rad).
-    """
-    K, n = tau_c.shape
-    gain = np.zeros((K, n, 2 * n))
-    gain[:, np.arange(n), n + np.arange(n)] = -np.asarray(damping, dtype=float)
-    bias = np.array(tau_c, dtype=float)
-    if posture is not None:
-        nt, q_pref, k, d = posture
-        bias += k * np.einsum("kij,kj->ki", nt, q_pref)
-        gain[:, :, :n] -= k * nt
-        gain[:, :, n:] -= d * nt
-    return bias, gain
 
 
 def step_worlds(
@@ -506,8 +470,6 @@ __all__ = [
     "GraspError",
     "PhysicsSettings",
     "World",
-    "approach_axis",
-    "inner_loop_law",
     "mechanism_base_pose",
     "step_worlds",
 ]

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
+
 from torchdoor.config import ConfigError, from_mapping, load_yaml, require
 from torchdoor.paths import TASKS_DIR
 
@@ -246,3 +248,17 @@ def expand_tasks(items: list[str] | None) -> list[str]:
         else:
             out.append(item)
     return out
+
+
+def yaw_matrix(task: TaskSpec) -> np.ndarray:
+    """The rotation (3, 3) of the mechanism's placement: ``task.yaw_deg`` about the base z."""
+    yaw = math.radians(task.yaw_deg)
+    return np.array(
+        [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+    )
+
+
+def approach_axis(task: TaskSpec) -> np.ndarray:
+    """The grasp's approach axis (3,), unit, base frame: the normal into the mechanism's face."""
+    z = yaw_matrix(task) @ np.asarray(task.grasp.approach, dtype=float)
+    return z / np.linalg.norm(z)

@@ -1,6 +1,7 @@
 """Trials: one learning run of a task at a seed with one point of a settings grid, run here or as
-Ray tasks, and their tables — the machinery ``torchdoor.sweep``, ``torchdoor.report`` and
-``torchdoor.search`` share (a trial's folder is a normal run folder of ``torchdoor.learn``).
+Ray tasks, and their tables — the machinery ``torchdoor.apps.sweep``, ``torchdoor.apps.report`` and
+``torchdoor.apps.search`` share (a trial's folder is a normal run folder of
+``torchdoor.apps.learn``).
 
 * :class:`Trial`, :func:`plan_trials` (every task x grid point x seed, checked to load at once),
   :func:`run_trial` (one trial into ``out/trials/<id>``; a folder a killed attempt left is
@@ -82,9 +83,9 @@ class Trial:
 
         return load_robot(self.robot or None)
 
-    def load_config(self):  # -> torchdoor.learner.Config
+    def load_config(self):  # -> torchdoor.training.algorithm.Config
         """The trial's settings: its YAML (or the shipped one) + overrides + roll-outs."""
-        from torchdoor.learner import DEFAULT_CONFIG, load_config
+        from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
         path = Path(self.config) if self.config else DEFAULT_CONFIG
         return load_config(path, [*self.overrides, f"learner.rollouts={self.rollouts}"])
@@ -137,8 +138,9 @@ def parse_grid(specs: list[str]) -> list[tuple[str, list[str]]]:
 
 
 def settings_digest(config: Any) -> str:
-    """sha1 (12 hex digits) of a resolved learner configuration (``torchdoor.learner.Config``):
-    every setting's value, whatever file or override it came from."""
+    """sha1 (12 hex digits) of a resolved learner configuration
+    (``torchdoor.training.algorithm.Config``): every setting's value, whatever file or override it
+    came from."""
     text = json.dumps(asdict(config), sort_keys=True, default=repr)
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
@@ -158,7 +160,7 @@ def plan_trials(
     ``config`` is a learner settings YAML (default: the shipped ``learn.yaml``); ``robot`` the
     arm of every trial (default: the LWR4)."""
     from torchdoor.robots import load_robot, robot_path
-    from torchdoor.sim.task import expand_tasks, load_task
+    from torchdoor.tasks.schema import expand_tasks, load_task
 
     names = [str(t) for t in expand_tasks(tasks)]
     loaded = {t: load_task(t).name for t in names}
@@ -189,12 +191,13 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
     A folder that an earlier attempt (killed, or retried by Ray) left behind is continued from
     its checkpoint, the events past it purged; one without a checkpoint is cleared first.
 
-    ``simulator``: a :class:`torchdoor.sim.batched.SharedSimulator` whose workers to use (see
-    :func:`torchdoor.learn.run`), or ``None`` for workers of its own."""
+    ``simulator``: a :class:`torchdoor.backends.pybullet.workers.SharedSimulator` whose workers to
+    use (see
+    :func:`torchdoor.apps.run.run`), or ``None`` for workers of its own."""
     import socket
 
-    from torchdoor.learn import run
-    from torchdoor.sim.task import load_task
+    from torchdoor.apps.run import run
+    from torchdoor.tasks.schema import load_task
 
     logdir = Path(out) / "trials" / trial.trial_id
     resume = (logdir / "checkpoint.pt").is_file()
@@ -261,7 +264,8 @@ def ray_session(address: str | None) -> Iterator[Any]:
         import ray
     except ImportError:
         raise ConfigError(
-            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])", source="torchdoor.sweep"
+            "needs Ray: pip install 'torchdoor[sweep]' (or ray[tune])",
+            source="torchdoor.apps.sweep",
         ) from None
     started_here = not ray.is_initialized()
     if started_here:
@@ -309,7 +313,7 @@ def execute(
 
         bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
     if not use_ray:
-        from torchdoor.sim.batched import SharedSimulator
+        from torchdoor.backends.pybullet.workers import SharedSimulator
 
         # one set of worker processes for the trials run here, switched from task to task
         shared = SharedSimulator(workers)

@@ -1,15 +1,17 @@
 """The inner loop inside PyBullet: torchdoor's step plugin (``plugin/torchdoor_step.cpp``).
 
-The install compiles the plugin (a setuptools extension, ``torchdoor.sim._stepplugin``, built
-where a C++ compiler is found). Loaded into a world's client, its pre-tick callback runs what
-:func:`torchdoor.sim.world.step_worlds` and :meth:`torchdoor.sim.mechanism.Mechanism.pre_step`
-do in Python, before every simulation step: the affine torque law of the inner loop (1)-(2) with
-gravity compensation, the speed guard and the torque limits, the mechanism's springs and latch.
-Python writes the law once per outer step into a mailbox the plugin reads (:class:`Mailbox`, a
-numpy array shared with the physics server, which runs in this process), then only calls
-``stepSimulation``, and reads the state after the step back from the mailbox with one command
-(:meth:`torchdoor.sim.world.World.after_step`). The arithmetic is numpy's in numpy's order: the
-two paths give the same roll-outs bit for bit (``tests/test_stepplugin.py``).
+The install compiles the plugin (a setuptools extension,
+``torchdoor.backends.pybullet._stepplugin``, built where a C++ compiler is found). Loaded into a
+world's client, its pre-tick callback runs what
+:func:`torchdoor.backends.pybullet.world.step_worlds` and
+:meth:`torchdoor.backends.pybullet.mechanism.Mechanism.pre_step` do in Python, before every
+simulation step: the affine torque law of the inner loop (1)-(2) with gravity compensation, the
+speed guard and the torque limits, the mechanism's springs and latch. Python writes the law once
+per outer step into a mailbox the plugin reads (:class:`Mailbox`, a numpy array shared with the
+physics server, which runs in this process), then only calls ``stepSimulation``, and reads the
+state after the step back from the mailbox with one command
+(:meth:`torchdoor.backends.pybullet.world.World.after_step`). The arithmetic is numpy's in numpy's
+order: the two paths give the same roll-outs bit for bit (``tests/test_stepplugin.py``).
 
 ``PhysicsSettings.inner_loop`` chooses: ``auto`` (the plugin where it loads, the Python loop
 otherwise, said once), ``plugin`` (an error where it does not load), ``python``.
@@ -26,10 +28,11 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from torchdoor.backends.pybullet.layout import MAILBOX, READ, Command
+
 log = logging.getLogger(__name__)
 
 POSTFIX = "_torchdoor_step"
-ARM, MECHANISM, LAW, LATCH, QUERY, OFF, LIMITS, BOX, READ = 1, 2, 3, 4, 5, 6, 7, 8, 9
 _said: set[str] = set()
 
 
@@ -44,9 +47,9 @@ class PluginError(RuntimeError):
 
 
 def plugin_path() -> Path | None:
-    """The compiled plugin (``torchdoor/sim/_stepplugin*.so``), or None where the install
-    built none (no compiler)."""
-    spec = importlib.util.find_spec("torchdoor.sim._stepplugin")
+    """The compiled plugin (``torchdoor/backends/pybullet/_stepplugin*.so``), or None where the
+    install built none (no compiler)."""
+    spec = importlib.util.find_spec("torchdoor.backends.pybullet._stepplugin")
     if spec is None or spec.origin is None:
         return None
     path = Path(spec.origin)
@@ -94,8 +97,8 @@ def command(client: int, plugin: int, ints: list[int]) -> int:
 
 
 def box_doubles(n: int) -> int:
-    """Length of the mailbox of an arm of ``n`` joints (``BOX_DOUBLES`` of the plugin)."""
-    return 2 * n * n + 5 * n + 19
+    """Length of the mailbox of an arm of ``n`` joints (:data:`~.layout.MAILBOX`)."""
+    return MAILBOX.length(n)
 
 
 class Mailbox:
@@ -113,13 +116,14 @@ class Mailbox:
         self.client, self.plugin, self.n = client, plugin, n
         self._limits: tuple | None = None
         self.array = np.zeros(box_doubles(n))
-        p = n + 2 * n * n
-        self._bias = self.array[:n]
-        self._gain = self.array[n:p].reshape(n, 2 * n)
-        self.pre_q, self.pre_qd = self.array[p : p + n], self.array[p + n : p + 2 * n]
-        self.after = self.array[p + 2 * n :]  # what READ writes
+        at = MAILBOX.slices(n)
+        self._bias = self.array[at["bias"]]
+        self._gain = self.array[at["gain"]].reshape(n, 2 * n)
+        self.pre_q, self.pre_qd = self.array[at["pre_q"]], self.array[at["pre_qd"]]
+        self.after = self.array[MAILBOX.offset(READ.names[0], n) :]  # what READ writes
+        self.fields = {name: self.after[s] for name, s in READ.slices(n).items()}
         address = np.array([self.array.ctypes.data], dtype=np.uint64).view(np.int32).tolist()
-        if command(client, plugin, [BOX, *address, self.array.size]) < 0:
+        if command(client, plugin, [Command.BOX, *address, self.array.size]) < 0:
             raise PluginError("the step plugin refused the mailbox")
 
     def send_law(
@@ -137,25 +141,25 @@ class Mailbox:
         onset, damping = guard if guard is not None else (np.zeros(n), np.zeros(n))
         key = (guard is not None, *np.concatenate([onset, damping, limit]).tolist())
         if key != self._limits:
-            ints = [LIMITS, int(guard is not None), *as_ints(np.concatenate([onset, damping,
+            ints = [Command.LIMITS, int(guard is not None), *as_ints(np.concatenate([onset, damping,
                                                                              limit]))]  # fmt: skip
             if command(self.client, self.plugin, ints) < 0:
                 raise PluginError("the step plugin refused the guard and torque limits")
             self._limits = key
         self._bias[:] = bias
         self._gain[:] = gain
-        if command(self.client, self.plugin, [LAW, steps]) < 0:
+        if command(self.client, self.plugin, [Command.LAW, steps]) < 0:
             raise PluginError("the step plugin refused the law")
 
-    def read(self, tool_link: int, grip_link: int, constraint: int | None) -> np.ndarray:
-        """The state after the latest step (a view into the mailbox, overwritten by the next
-        read): opening and handle joint positions (2), the tool link's frame origin (3), the
-        grip link's frame origin (3) and quaternion xyzw (4), world frame, the arm's q (n) and
-        qdot (n), the grasp constraint's reaction (6; zeros without one), the latch (1)."""
-        ints = [READ, tool_link, grip_link, -1 if constraint is None else constraint]
+    def read(self, tool_link: int, grip_link: int, constraint: int | None) -> dict[str, np.ndarray]:
+        """The state after the latest step by :data:`~.layout.READ`'s names (views into the
+        mailbox, overwritten by the next read): ``opening``, ``handle``, ``tool``,
+        ``grip_origin``, ``grip_quat``, ``q``, ``qd``, ``reaction`` (zeros without a
+        constraint), ``latched``."""
+        ints = [Command.READ, tool_link, grip_link, -1 if constraint is None else constraint]
         if command(self.client, self.plugin, ints) < 0:
             raise PluginError("the step plugin could not read the state")
-        return self.after
+        return self.fields
 
 
 __all__ = [

@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from torchdoor.backends.pybullet.arm import Robot
+from torchdoor.backends.pybullet.mechanism import Mechanism
 from torchdoor.config import require
 from torchdoor.robots import IKSeedSpec
-from torchdoor.sim.mechanism import Mechanism
-from torchdoor.sim.robot import Robot
 
 LIMIT_MARGIN = 0.1
 """IK solutions stay this far (rad) inside every joint limit."""

@@ -21,7 +21,7 @@ from torch.utils.tensorboard import SummaryWriter
 
 from torchdoor.effort import FIGURES
 from torchdoor.interface import FAULT_NAMES
-from torchdoor.learner import CycleRecord
+from torchdoor.training.algorithm import CycleRecord
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 FIGURE_SIZE = (8.4, 5.2)  # inches at TensorBoard's 100 dpi: 840 x 520 px

@@ -40,7 +40,7 @@ DISTRIBUTIONS = ("uniform", "loguniform", "choice", "randint")
 
 def load_space(path: str | Path) -> dict[str, tuple[str, list[Any]]]:
     """``SPACE.yaml`` -> ``{key: (distribution, arguments)}``, every key and value checked."""
-    from torchdoor.learner import DEFAULT_CONFIG, load_config
+    from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
     data = load_yaml(Path(path))
     if not isinstance(data, dict) or not data:
@@ -90,7 +90,7 @@ def evaluate(setting: dict[str, Any], plan: dict[str, Any]) -> None:
     """Tune's trainable: one sampled ``setting`` on every task × seed of ``plan``."""
     from ray import tune
 
-    from torchdoor.trials import Trial, finished, run_trial
+    from torchdoor.apps.trials import Trial, finished, run_trial
 
     out = Path(plan["out"])
     grid = tuple((k, str(v)) for k, v in sorted(setting.items()))
@@ -141,8 +141,8 @@ def run_search(
 ) -> list[dict[str, Any]]:
     """Run the search; one row per sampled setting (sorted by score), also written to
     ``out/search.csv`` and ``out/search.md``. ``robot``: the arm (default: the LWR4)."""
-    from torchdoor.sim.task import expand_tasks, load_task
-    from torchdoor.trials import plan_trials, ray_session
+    from torchdoor.apps.trials import plan_trials, ray_session
+    from torchdoor.tasks.schema import expand_tasks, load_task
 
     arm = plan_trials(tasks[:1] if tasks else None, [0], [], list(fixed), robot=robot)[0]
 

@@ -1,0 +1,284 @@
+"""``python -m torchdoor.learn``: learn to open a mechanism (Algorithm 1), E experiments at
+once.
+
+Example::
+
+    python -m torchdoor.learn --task door --experiments 20 --rollouts 20 --workers 2 \\
+        --seed 0 --logdir runs/door
+
+The run folder it writes, and the wiring of settings, learner, backend and logging, are
+:mod:`torchdoor.apps.run`; this module is the command line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+
+from torchdoor.apps.run import run
+from torchdoor.backends.pybullet.workers import WorkerError
+from torchdoor.backends.pybullet.world import GraspError
+from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
+from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
+from torchdoor.stats import markdown_table
+from torchdoor.tasks.schema import load_task, task_path
+from torchdoor.training.settings import (
+    DEFAULT_CONFIG,
+    Config,
+    config_from_mapping,
+    is_run_file,
+    load_config,
+)
+
+log = logging.getLogger("torchdoor")
+
+
+def format_table(summary: dict[str, Any]) -> str:
+    """The final table printed by the CLI."""
+    m, s = summary["mean_rollouts_to_learn"], summary["std_rollouts_to_learn"]
+    rtl = f"{m:.1f} ± {s:.1f}" if m is not None else "never"
+    rows = [
+        ("task", summary["task"]),
+        ("robot", summary.get("robot", DEFAULT_ROBOT)),
+        ("experiments x roll-outs", f"{summary['experiments']} x {summary['rollouts']}"),
+        ("success rate", f"{100 * summary['success_rate']:.0f} %"),
+        ("roll-outs to learn (mean ± std)", rtl),
+        ("wall time", f"{summary['wall_time_s']:.1f} s"),
+    ]
+    return markdown_table(["metric", "value"], rows)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m torchdoor.learn",
+        description="Learn to open a latched mechanism with PI² and a compliant controller.",
+    )
+    p.add_argument(
+        "--task",
+        default=None,
+        help="a file of configs/tasks (name) or a path to a task YAML (default door)",
+    )
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="a file of configs/robots (name: lwr4, iiwa, panda) or a path to a robot YAML "
+        "(default lwr4)",
+    )
+    p.add_argument(
+        "--experiments", type=int, default=None, help="independent experiments E (default 8)"
+    )
+    p.add_argument(
+        "--rollouts", type=int, default=None, help="roll-outs per experiment (default: learn.yaml)"
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="simulation processes, 0 = in-process (default 2)"
+    )
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+    p.add_argument(
+        "--logdir", type=Path, default=None, help="output folder (default runs/TASK-sSEED-TIME)"
+    )
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=DEFAULT_CONFIG,
+        help="learner settings YAML (default: the shipped learn.yaml), or a run's config.yaml: "
+        "its task, experiments, seed and workers too, unless given here",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a setting, e.g. --set learner.sigma2=30 (repeatable)",
+    )
+    p.add_argument(
+        "--resume", type=Path, default=None, metavar="DIR", help="continue an interrupted run"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print every setting (after --config and --set) with its meaning, then exit",
+    )
+    return p
+
+
+def _attribute_docs(cls: type) -> dict[str, str]:
+    """``name -> first sentence`` from the ``Attributes:`` section of a dataclass docstring."""
+    import inspect
+    import re
+
+    docs: dict[str, str] = {}
+    text = inspect.getdoc(cls) or ""
+    if "Attributes:" not in text:
+        return docs
+    current: list[str] = []
+    for line in text.split("Attributes:", 1)[1].splitlines():
+        m = re.match(r"^    (\w+(?:, \w+)*): (.*)$", line)
+        if m:
+            current = m.group(1).split(", ")
+            for n in current:
+                docs[n] = m.group(2).strip()
+        elif line.startswith("        ") and current:
+            for n in current:
+                if not docs[n].endswith("."):
+                    docs[n] += " " + line.strip()
+    return {k: v.split(". ")[0].rstrip(".") for k, v in docs.items()}
+
+
+def describe_config(config: Config) -> str:
+    """Every setting of ``config`` as YAML, each with the meaning ``configs/learn.yaml`` gives
+    it (units, the paper's value) or, for settings it does not list, its docstring's, and its
+    default."""
+    notes: dict[str, str] = {}
+    section = ""
+    for line in DEFAULT_CONFIG.read_text().splitlines():
+        body, _, comment = line.partition("#")
+        if body.strip().endswith(":") and not body.startswith(" "):
+            section = body.strip()[:-1]
+        elif body.startswith("  ") and ":" in body:
+            notes[f"{section}.{body.split(':')[0].strip()}"] = comment.strip()
+    defaults = to_dict(Config())
+    out = []
+    for name, values in to_dict(config).items():
+        meaning = _attribute_docs(type(getattr(config, name)))
+        out.append(f"{name}:")
+        for key, value in values.items():
+            note = notes.get(f"{name}.{key}") or meaning.get(key, "")
+            note = f"{note} (default {yaml.safe_dump(defaults[name][key]).splitlines()[0]})"
+            text = yaml.safe_dump({key: value}, default_flow_style=True).strip()[1:-1]
+            out.append(f"  {text:<40} # {note}")
+    return "\n".join(out)
+
+
+def _given(cli: int | None, saved: int | None, default: int) -> int:
+    """A command-line value, else the repeated run's, else the default."""
+    return cli if cli is not None else saved if saved is not None else default
+
+
+def _run_config(path: Path) -> dict[str, Any]:
+    """The task, robot, experiments, seed and workers of a run's ``config.yaml`` (``{}`` for a
+    settings file such as learn.yaml)."""
+    data = load_yaml(path)
+    if not is_run_file(data):
+        return {}
+    return {k: data.get(k) for k in ("task", "robot", "experiments", "seed", "workers")}
+
+
+def _run_robot(folder: Path, name: str | None) -> RobotSpec:
+    """The robot of a run folder: its ``robot.yaml``, else the one named in its config.yaml
+    (a run of a release before robot files: the LWR4)."""
+    file = folder / "robot.yaml"
+    return load_robot(file if file.is_file() else name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
+    # the learner's tensors are small (E x D x M): intra-op threads would only contend with the
+    # simulation workers for the cores (RolloutPlan.select: 0.06 ms with one, 16 ms with two
+    # while the workers step); results are the same
+    torch.set_num_threads(1)
+    if args.print_config:
+        try:
+            overrides = list(args.overrides)
+            if args.rollouts is not None:
+                overrides.append(f"learner.rollouts={args.rollouts}")
+            print(describe_config(load_config(args.config, overrides)))
+            return 0
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        if args.resume is not None:
+            saved = load_yaml(args.resume / "config.yaml")
+            config = config_from_mapping(saved["config"], source=args.resume / "config.yaml")
+            task = (
+                load_task(args.resume / "task.yaml")
+                if (args.resume / "task.yaml").is_file()
+                else load_task(saved["task"])
+            )
+            experiments, seed = saved["experiments"], saved["seed"]
+            workers = _given(args.workers, saved.get("workers"), 2)
+            if args.robot is not None:
+                raise ConfigError(
+                    "a resumed run keeps its robot (robot.yaml in the run folder)",
+                    source="--robot",
+                )
+            robot = _run_robot(args.resume, saved.get("robot"))
+            if args.rollouts is not None:  # continue a finished run for more roll-outs
+                data = to_dict(config)
+                data["learner"]["rollouts"] = args.rollouts
+                config = from_mapping(Config, data, source="--rollouts")
+            logdir = args.resume
+        else:
+            overrides = list(args.overrides)
+            if args.rollouts is not None:
+                overrides.append(f"learner.rollouts={args.rollouts}")
+            config = load_config(args.config, overrides)
+            run_file = _run_config(args.config)  # --config RUN/config.yaml repeats that run
+            saved_task = run_file.get("task")
+            if args.task is None and saved_task is not None:
+                task_file = Path(args.config).parent / "task.yaml"
+                task = load_task(task_file if task_file.is_file() else saved_task)
+            else:
+                task_path(args.task or "door")
+                task = load_task(args.task or "door")
+            if args.robot is None and run_file:
+                robot = _run_robot(Path(args.config).parent, run_file.get("robot"))
+            else:
+                robot = load_robot(args.robot)
+            experiments = _given(args.experiments, run_file.get("experiments"), 8)
+            workers = _given(args.workers, run_file.get("workers"), 2)
+            seed = _given(args.seed, run_file.get("seed"), 0)
+            if experiments < 1:
+                raise ConfigError("must be >= 1", source="--experiments")
+            if workers < 0:
+                raise ConfigError("must be >= 0", source="--workers")
+            arm = "" if robot.name == DEFAULT_ROBOT else f"-{robot.name}"
+            logdir = args.logdir or (
+                Path("runs") / f"{task.name}{arm}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+            )
+            held = [f for f in ("checkpoint.pt", "summary.json") if (logdir / f).exists()]
+            if held:
+                raise ConfigError(
+                    f"holds a run already ({held[0]}): continue it with --resume {logdir}, "
+                    "or choose another --logdir",
+                    source=logdir,
+                )
+        result = run(
+            task,
+            config,
+            experiments,
+            workers,
+            seed,
+            logdir,
+            resume=args.resume is not None,
+            progress=not args.no_progress,
+            robot=robot,
+        )
+    except (ConfigError, GraspError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except WorkerError as exc:
+        print(f"error: the simulation failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:
+        print(f"\n{exc}", file=sys.stderr)
+        return 130
+    print(format_table(result.summary))
+    print(f"logs, summary.json and policy.pt in {result.logdir}")
+    print(f"watch it with: tensorboard --logdir {result.logdir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,174 @@
+"""``python -m torchdoor.replay DIR``: play a saved policy (greedy: learned forces only).
+
+With ``--gui`` it opens the PyBullet GUI (needs a display); otherwise it renders the roll-out
+off-screen with PyBullet's software renderer and writes an animated GIF. The policy runs on the
+arm it was learned with (``policy.pt`` records it), or on another with ``--robot``: a policy is a
+wrench profile in the base frame, so it can be tried on any arm that reaches the task.
+
+Example::
+
+    python -m torchdoor.replay runs/door --experiment 0 --gif door.gif
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import pybullet as pb
+import torch
+
+from torchdoor.backends.pybullet.batch import WorldBatch
+from torchdoor.backends.pybullet.world import World
+from torchdoor.config import ConfigError, from_mapping
+from torchdoor.interface import RolloutPlan, RolloutResult
+from torchdoor.robots import RobotSpec, load_robot, robot_from_mapping
+from torchdoor.rollout.episode import run_rollouts
+from torchdoor.storage import POLICY_FORMAT, load_tensors
+from torchdoor.tasks.schema import TaskSpec
+from torchdoor.training.settings import Config, config_from_mapping
+
+
+def load_policy(path: Path) -> tuple[dict, TaskSpec, Config, RobotSpec]:
+    """Read ``policy.pt`` (a file or the run folder holding it): its tensors, task, settings
+    and robot (the LWR4 for a file of a release before robot files)."""
+    path = path / "policy.pt" if path.is_dir() else path
+    if not path.is_file():
+        raise ConfigError("no policy.pt here (run python -m torchdoor.learn first)", source=path)
+    data = load_tensors(path)
+    if not isinstance(data, dict) or data.get("format") != POLICY_FORMAT:
+        found = data.get("format", "no format") if isinstance(data, dict) else type(data).__name__
+        raise ConfigError(
+            f"{found!r}: this torchdoor replays {POLICY_FORMAT} files (learn the policy again)",
+            source=path,
+        )
+    task = from_mapping(TaskSpec, data["task"], source=f"{path}:task")
+    config = config_from_mapping(data["config"], source=f"{path}:config")
+    saved = data.get("robot")
+    robot = load_robot() if saved is None else robot_from_mapping(saved, f"{path}:robot")
+    return data, task, config, robot
+
+
+def greedy_plan(data: dict, config: Config, experiment: int) -> RolloutPlan:
+    """The greedy plan of one experiment: its policy weights and the phase tables the learner
+    evaluated it with (``Learner.policy_plan``, saved in ``policy.pt``)."""
+    w = data["weights"]
+    E, D, M = w.shape
+    if not 0 <= experiment < E:
+        raise ConfigError(f"must be in 0..{E - 1}", source="--experiment")
+    T = config.rollout.n_learn
+    e = slice(experiment, experiment + 1)
+    tables = {k: v[e].clone() for k, v in data["phase_tables"].items()}
+    return RolloutPlan(
+        weights=w[e].clone(),
+        time_noise=torch.zeros(1, D, T),
+        weight_noise=torch.zeros(1, D, M),
+        **tables,
+        greedy=True,
+    )
+
+
+def replay(
+    run_dir: Path,
+    experiment: int = 0,
+    gui: bool = False,
+    gif: Path | None = None,
+    fps: int = 10,
+    size: tuple[int, int] = (320, 240),
+    robot: RobotSpec | None = None,
+) -> tuple[RolloutResult, int]:
+    """Play experiment ``experiment`` of a saved run; returns the result and frames written.
+    ``robot``: the arm to play it on (default: the one it was learned with)."""
+    data, task, config, learned_on = load_policy(run_dir)
+    robot = robot or learned_on
+    world = World(task, config.physics, gui=gui, dt=config.rollout.dt, robot=robot)
+    kin = robot.kinematics()
+    plan = greedy_plan(data, config, experiment)
+    frames = []
+    every = max(1, round(1.0 / (fps * config.rollout.outer_dt)))
+    # look at the middle between the robot's base and the mechanism, from the robot's left rear
+    target = [0.5 * p for p in world.mechanism.position]
+    view = pb.computeViewMatrixFromYawPitchRoll(target, 2.3, -50.0, -20.0, 0.0, 2)
+    proj = pb.computeProjectionMatrixFOV(50.0, size[0] / size[1], 0.05, 10.0)
+
+    def grab(step: int, t: float) -> None:
+        if gui:
+            time.sleep(config.rollout.outer_dt)
+        if gif is not None and step % every == 0:
+            img = pb.getCameraImage(
+                size[0],
+                size[1],
+                view,
+                proj,
+                renderer=pb.ER_TINY_RENDERER,
+                physicsClientId=world.client,
+            )
+            frames.append(bytes(bytearray(img[2])))
+
+    try:
+        result = run_rollouts(
+            WorldBatch([world]),
+            kin,
+            plan,
+            config.rollout,
+            config.controller,
+            config.policy,
+            on_outer_step=grab,
+        )
+    finally:
+        world.close()
+    if gif is not None and frames:
+        from PIL import Image
+
+        images = [
+            Image.frombytes("RGBA", size, f).convert("P", palette=Image.ADAPTIVE) for f in frames
+        ]
+        images[0].save(
+            gif, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+        )
+    return result, len(frames)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m torchdoor.replay", description=__doc__.split("\n")[0]
+    )
+    p.add_argument(
+        "run", type=Path, help="a run folder of python -m torchdoor.learn (or policy.pt)"
+    )
+    p.add_argument("--experiment", type=int, default=0)
+    p.add_argument("--gui", action="store_true", help="open the PyBullet GUI (needs a display)")
+    p.add_argument(
+        "--gif", type=Path, default=None, help="write an animated GIF (default: RUN/replay.gif)"
+    )
+    p.add_argument("--fps", type=int, default=10)
+    p.add_argument(
+        "--robot", default=None, help="play it on this arm (name or YAML; default: the run's)"
+    )
+    args = p.parse_args(argv)
+    gif = args.gif
+    if gif is None and not args.gui:
+        gif = (
+            args.run if args.run.is_dir() else args.run.parent
+        ) / f"replay_e{args.experiment}.gif"
+    try:
+        robot = None if args.robot is None else load_robot(args.robot)
+        result, n = replay(args.run, args.experiment, args.gui, gif, args.fps, robot=robot)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    opened = bool(result.success[0])
+    t = float(result.time_to_open[0])
+    measure = float(result.final_opening[0])
+    print(
+        f"experiment {args.experiment}: {'opened' if opened else 'did not open'}"
+        f" (opening {measure:.3f}, {t:.2f} s)" + (f"; {n} frames -> {gif}" if gif else "")
+    )
+    return 0 if math.isfinite(measure) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
