@@ -13,11 +13,15 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
     python benchmarks/protocol_cost.py --set physics.inner_loop=python  # the Python inner loop
     python benchmarks/protocol_cost.py --keep /tmp/records  # keep the learning records too
     python benchmarks/protocol_cost.py --paths python plugin --repeats 2  # the two inner loops
+    python benchmarks/protocol_cost.py --checkouts /tmp/before /tmp/after  # two checkouts
 
 With ``--paths A B`` it times the protocol on each inner-loop path (``physics.inner_loop``) side
 by side in one run: every task on its own, the paths in turn (A B, then B A for the next task or
 repeat, so that a drift of the machine falls on both), and prints per task the wall time of each
-path, their ratio (A / B) and whether the learning records agree.
+path, their ratio (A / B) and whether the learning records agree. ``--checkouts A B`` does the
+same with two source checkouts (say this release and a change to it), each running its own
+``benchmarks/protocol.py`` with ``PYTHONPATH`` and ``TORCHDOOR_HOME`` pointed at it (a checkout
+needs its step plugin built in place: ``pip install -e .`` there, or a copy of the ``.so``).
 """
 
 from __future__ import annotations
@@ -78,11 +82,20 @@ def tree_memory(root: int) -> int:
 
 
 def run_protocol(
-    args: argparse.Namespace, tasks: list[str], sets: list[str], keep: Path | None = None
+    args: argparse.Namespace,
+    tasks: list[str],
+    sets: list[str],
+    keep: Path | None = None,
+    checkout: Path | None = None,
 ) -> tuple[list[dict], float, int]:
-    """One ``protocol.py`` child over ``tasks`` with the ``--set`` values ``sets``: its records,
-    wall time (s) and the peak PSS of its process tree (bytes)."""
+    """One ``protocol.py`` child over ``tasks`` with the ``--set`` values ``sets`` (of
+    ``checkout``, run from its source, where given): its records, wall time (s) and the peak PSS
+    of its process tree (bytes)."""
     protocol = Path(__file__).with_name("protocol.py")
+    env = None
+    if checkout is not None:
+        protocol = checkout / "benchmarks" / "protocol.py"
+        env = {**os.environ, "PYTHONPATH": str(checkout), "TORCHDOOR_HOME": str(checkout)}
     folder = contextlib.nullcontext(str(keep)) if keep is not None else None
     with folder or tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, str(protocol), "--tasks", *tasks, "--seeds", str(args.seed)]
@@ -93,7 +106,9 @@ def run_protocol(
         if args.robot is not None:
             cmd += ["--robot", args.robot]
         t0 = time.monotonic()
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        proc = subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+        )
         peak = [0]
 
         def sample() -> None:
@@ -118,8 +133,16 @@ def _learning(record: dict) -> tuple:
 
 
 def compare_paths(args: argparse.Namespace) -> None:
-    """``--paths A B``: each task on both inner-loop paths, in turn, side by side."""
-    a, b = args.paths
+    """``--paths A B`` (two inner-loop paths) or ``--checkouts A B`` (two source checkouts):
+    each task on both, in turn, side by side."""
+    if args.checkouts:
+        a, b = (str(c) for c in args.checkouts)
+        variants = {a: ([], args.checkouts[0]), b: ([], args.checkouts[1])}
+        what = "two checkouts"
+    else:
+        a, b = args.paths
+        variants = {p: ([f"physics.inner_loop={p}"], None) for p in args.paths}
+        what = "two inner-loop paths"
     rows, totals, same = [], {a: 0.0, b: 0.0}, True
     turn = 0
     for _ in range(args.repeats):
@@ -128,8 +151,8 @@ def compare_paths(args: argparse.Namespace) -> None:
             turn += 1
             walls, learned = {}, {}
             for path in order:
-                sets = [*args.set, f"physics.inner_loop={path}"]
-                records, wall, _ = run_protocol(args, [task], sets)
+                extra, checkout = variants[path]
+                records, wall, _ = run_protocol(args, [task], [*args.set, *extra], None, checkout)
                 walls[path] = wall
                 learned[path] = _learning(records[0])
                 totals[path] += wall
@@ -138,7 +161,7 @@ def compare_paths(args: argparse.Namespace) -> None:
             k = sum(kind == "learned" for kind in learned[a][0])
             rows.append((task, order, walls, k, len(learned[a][0]), agree))
     print(
-        f"one-seed protocol on two inner-loop paths, seed {args.seed}, {args.robot or 'lwr4'}, "
+        f"one-seed protocol on {what}, seed {args.seed}, {args.robot or 'lwr4'}, "
         f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, settings "
         f"{args.set}; each cell one protocol.py process (start-up included)\n"
     )
@@ -170,12 +193,21 @@ def main() -> None:
         choices=["python", "plugin"],
         help="time both inner-loop paths side by side (e.g. --paths python plugin)",
     )
-    ap.add_argument("--repeats", type=int, default=1, help="with --paths: rounds over the tasks")
+    ap.add_argument(
+        "--checkouts",
+        nargs=2,
+        type=Path,
+        metavar=("A", "B"),
+        help="time two source checkouts side by side (each its own benchmarks/protocol.py)",
+    )
+    ap.add_argument(
+        "--repeats", type=int, default=1, help="with --paths or --checkouts: rounds over the tasks"
+    )
     args = ap.parse_args()
     if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
         sys.exit(f"--keep {args.keep}: not empty (protocol.py would skip its finished records)")
 
-    if args.paths:
+    if args.paths or args.checkouts:
         compare_paths(args)
         return
     records, wall, peak = run_protocol(args, args.tasks, args.set, args.keep)

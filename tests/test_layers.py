@@ -161,3 +161,21 @@ def test_no_module_names_a_near_twin() -> None:
             if close or one_letter:
                 twins.append((a, b))
     assert twins == []
+
+
+def test_the_readme_layout_names_every_folder_and_module() -> None:
+    """The README's Layout block names every package folder and every module of the tree (and
+    no module that is not there)."""
+    import re
+
+    readme = (PACKAGE.parent / "README.md").read_text()
+    block = readme.split("## Layout", 1)[1].split("```")[1]
+    words = set(re.findall(r"[A-Za-z_][\w]*", block))
+    modules = _modules()
+    for module in modules:
+        parts = module.split(".")[1:]
+        if not parts:
+            continue
+        assert parts[-1] in words or module in COMMAND_MODULES, f"README layout lacks {module}"
+    for folder in {p.parent for p in PACKAGE.rglob("__init__.py")} - {PACKAGE}:
+        assert f"{folder.name}/" in block, f"README layout lacks the folder {folder.name}/"

@@ -18,7 +18,7 @@ import argparse
 import math
 import sys
 
-from torchdoor.backends.pybullet.feasibility import check_mechanism
+from torchdoor.backends import BACKENDS, get
 from torchdoor.config import ConfigError
 from torchdoor.robots import load_robot
 from torchdoor.stats import markdown_table
@@ -39,6 +39,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--robot", default=None, help="a file of configs/robots or a robot YAML (lwr4)")
     p.add_argument(
+        "--backend",
+        default="pybullet",
+        choices=sorted(BACKENDS),
+        help="the engine that runs the checks (default pybullet)",
+    )
+    p.add_argument(
         "--tasks",
         nargs="+",
         default=None,
@@ -48,12 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         robot = load_robot(args.robot)
         tasks = [load_task(t) for t in expand_tasks(args.tasks)]
+        backend = get(args.backend)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     rows, failed = [], 0
     for task in tasks:
-        report = check_mechanism(task, robot)
+        report = backend.check_mechanism(task, robot)
         failed += not report.passed
         verdict = "all pass" if report.passed else "; ".join(map(str, report.failures))
         figures = []

@@ -28,11 +28,12 @@ from torchdoor.robots import load_robot
 from torchdoor.tasks.combinations import KINDS, generate, task_yaml
 
 
-def first_failure(task, robot):  # type: ignore[no-untyped-def]
-    """The PyBullet mechanism checks of ``task`` on ``robot``, stopping at the first failure."""
-    from torchdoor.backends.pybullet.feasibility import check_mechanism
+def first_failure(task, robot, backend: str = "pybullet"):  # type: ignore[no-untyped-def]
+    """The mechanism checks of ``task`` on ``robot`` in ``backend``, stopping at the first
+    failure."""
+    from torchdoor.backends import get
 
-    return check_mechanism(task, robot, stop_at_first=True)
+    return get(backend).check_mechanism(task, robot, stop_at_first=True)
 
 
 INDEX_FIELDS = [

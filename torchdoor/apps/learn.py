@@ -23,6 +23,7 @@ import torch
 import yaml
 
 from torchdoor.apps.run import run
+from torchdoor.backends import BACKENDS
 from torchdoor.backends.pybullet.workers import WorkerError
 from torchdoor.backends.pybullet.world import GraspError
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
@@ -70,6 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="a file of configs/robots (name: lwr4, iiwa, panda) or a path to a robot YAML "
         "(default lwr4)",
+    )
+    p.add_argument(
+        "--backend",
+        default=None,
+        choices=sorted(BACKENDS),
+        help="the engine the worlds run in (default pybullet; docs/backends.md)",
     )
     p.add_argument(
         "--experiments", type=int, default=None, help="independent experiments E (default 8)"
@@ -208,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
             )
             experiments, seed = saved["experiments"], saved["seed"]
             workers = _given(args.workers, saved.get("workers"), 2)
+            backend = args.backend or saved.get("backend", "pybullet")
             if args.robot is not None:
                 raise ConfigError(
                     "a resumed run keeps its robot (robot.yaml in the run folder)",
@@ -238,6 +246,7 @@ def main(argv: list[str] | None = None) -> int:
                 robot = load_robot(args.robot)
             experiments = _given(args.experiments, run_file.get("experiments"), 8)
             workers = _given(args.workers, run_file.get("workers"), 2)
+            backend = args.backend or run_file.get("backend", "pybullet")
             seed = _given(args.seed, run_file.get("seed"), 0)
             if experiments < 1:
                 raise ConfigError("must be >= 1", source="--experiments")
@@ -264,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
             resume=args.resume is not None,
             progress=not args.no_progress,
             robot=robot,
+            backend=backend,
         )
     except (ConfigError, GraspError) as exc:
         print(f"error: {exc}", file=sys.stderr)

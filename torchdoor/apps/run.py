@@ -240,11 +240,13 @@ def _write_run_files(
     workers: int,
     seed: int,
     robot: RobotSpec,
+    backend: str,
 ) -> None:
     """``config.yaml`` (usable as ``--config``), ``task.yaml`` and ``robot.yaml`` of the run."""
     run_config = {
         "task": str(task.name),
         "robot": robot.name,
+        "backend": backend,
         "experiments": experiments,
         "workers": workers,
         "seed": seed,
@@ -365,11 +367,12 @@ def run(
     if simulator is not None:
         workers = simulator.n_workers
     robot = robot or load_robot()
+    engine = get_backend(backend)  # an unknown name fails before any file is written
     _writable_folder(logdir)
     learner, elapsed_before = _start_learner(
         task, config, experiments, seed, logdir / "checkpoint.pt", resume
     )
-    _write_run_files(logdir, task, config, experiments, workers, seed, robot)
+    _write_run_files(logdir, task, config, experiments, workers, seed, robot, backend)
     writer = None
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter
@@ -381,7 +384,6 @@ def run(
         )
         monitor.log_layout(writer)
     setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy, robot)
-    engine = get_backend(backend)
     engine.check_reach(setup)  # an unreachable handle fails here, in one clear line
     total = config.learner.rollouts
     ckpt = _Checkpoint(logdir / "checkpoint.pt", learner, elapsed_before)
