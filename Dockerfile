@@ -32,7 +32,7 @@ COPY pyproject.toml ./
 RUN --mount=type=secret,id=cacert --mount=type=bind,source=.,target=/context \
     if [ -s /run/secrets/cacert ]; then export PIP_CERT=/run/secrets/cacert; fi; \
     links=""; if [ -n "$WHEELS" ]; then links="--find-links /context/$WHEELS"; fi; \
-    mkdir -p torchdoor/apps torchdoor/backends/pybullet torchdoor/training torchdoor/tasks torchdoor/rollout urdf configs/tasks/variants configs/robots && touch README.md \
+    mkdir -p torchdoor/apps torchdoor/backends/pybullet torchdoor/backends/mujoco torchdoor/training torchdoor/tasks torchdoor/rollout urdf configs/tasks/variants configs/robots && touch README.md \
     && echo '__version__ = "0"' > torchdoor/__init__.py \
     && pip install $links "setuptools>=77" wheel . && pip uninstall -y torchdoor \
     && cd / && rm -rf /tmp/torchdoor-deps

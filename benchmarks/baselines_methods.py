@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from torchdoor.backends.pybullet.workers import BatchedSimulator
+from torchdoor.backends.workers import BatchedSimulator
 from torchdoor.interface import FAULT_NONE
 from torchdoor.rollout.protocol import SimSetup
 from torchdoor.stats import learned_after, markdown_table

@@ -36,8 +36,8 @@ import pybullet as pb
 import torch
 
 from torchdoor.apps.run import summarize
-from torchdoor.backends.pybullet.workers import BatchedSimulator
 from torchdoor.backends.pybullet.world import World
+from torchdoor.backends.workers import BatchedSimulator
 from torchdoor.interface import FAULT_NONFINITE
 from torchdoor.rollout.protocol import SimSetup
 from torchdoor.tasks.schema import TaskSpec, load_task

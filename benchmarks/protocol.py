@@ -62,7 +62,7 @@ def run_one(
     task_arg: str, seed: int, args: argparse.Namespace, out: Path, shared: Any = None
 ) -> dict[str, Any]:
     """One (task, seed) record, or the one already in ``out``. ``shared``: a
-    :class:`torchdoor.backends.pybullet.workers.SharedSimulator` whose workers every record
+    :class:`torchdoor.backends.workers.SharedSimulator` whose workers every record
     reuses."""
     import tempfile
 
@@ -320,7 +320,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     records = []
-    from torchdoor.backends.pybullet.workers import SharedSimulator
+    from torchdoor.backends.workers import SharedSimulator
 
     shared = SharedSimulator(args.workers)  # worker processes start once, for every record
     for task in expand(args.tasks):

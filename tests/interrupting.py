@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from torchdoor.backends.pybullet.workers import BatchedSimulator
+from torchdoor.backends.workers import BatchedSimulator
 
 
 def interrupt_simulator_at(monkeypatch: pytest.MonkeyPatch, call: int) -> None:

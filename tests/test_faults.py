@@ -31,8 +31,8 @@ from torchdoor.apps import monitor
 from torchdoor.apps.run import run
 from torchdoor.backends.pybullet import stepplugin
 from torchdoor.backends.pybullet import world as world_module
-from torchdoor.backends.pybullet.workers import BatchedSimulator
 from torchdoor.backends.pybullet.world import PhysicsSettings, World
+from torchdoor.backends.workers import BatchedSimulator
 from torchdoor.interface import (
     FAULT_GRASP,
     FAULT_JOINT_LIMIT,

@@ -26,7 +26,7 @@ MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs"
                                     "kinematics", "controller")}  # fmt: skip
 INTERFACE = {"torchdoor.interface", "torchdoor.robots", "torchdoor.backend"}
 COMMAND_MODULES = {f"torchdoor.{m}" for m in ("learn", "replay", "report", "sweep", "check",
-                                              "generate", "envs")}  # fmt: skip
+                                              "generate", "export", "envs")}  # fmt: skip
 FOLDERS = {  # a folder's modules are of its layer
     "torchdoor.tasks": "interface",
     "torchdoor.rollout": "rollout",

@@ -1,7 +1,7 @@
 """PyBullet worlds, the lock-stepped roll-out and the batched multi-process simulator (task `door`).
 
 Worker processes are started with ``spawn``; their entry point lives in
-``torchdoor.backends.pybullet.workers``, and this module only defines functions and fixtures at
+``torchdoor.backends.workers``, and this module only defines functions and fixtures at
 import time, so a re-import by a child is harmless.
 """
 
@@ -23,8 +23,8 @@ import torch
 
 from torchdoor import quaternion as quat
 from torchdoor.backends.pybullet.batch import WorldBatch
-from torchdoor.backends.pybullet.workers import BatchedSimulator, WorkerError, balanced_shares
 from torchdoor.backends.pybullet.world import World, step_worlds
+from torchdoor.backends.workers import BatchedSimulator, WorkerError, balanced_shares
 from torchdoor.interface import RolloutConfig, RolloutResult
 from torchdoor.kinematics import ArmKinematics
 from torchdoor.robots import load_robot
@@ -405,7 +405,7 @@ def test_a_simulator_switched_to_another_task_gives_a_fresh_ones_results(
 def test_a_shared_simulator_starts_new_workers_only_for_another_number_of_worlds(
     task: TaskSpec, cfg: Config
 ) -> None:
-    from torchdoor.backends.pybullet.workers import SharedSimulator
+    from torchdoor.backends.workers import SharedSimulator
 
     with SharedSimulator(n_workers=1) as shared:
         a = shared.get(_setup(task, cfg), E)

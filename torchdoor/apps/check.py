@@ -60,7 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rows, failed = [], 0
     for task in tasks:
-        report = backend.check_mechanism(task, robot)
+        try:
+            report = backend.check_mechanism(task, robot)
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         failed += not report.passed
         verdict = "all pass" if report.passed else "; ".join(map(str, report.failures))
         figures = []

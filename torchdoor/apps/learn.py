@@ -24,8 +24,8 @@ import yaml
 
 from torchdoor.apps.run import run
 from torchdoor.backends import BACKENDS
-from torchdoor.backends.pybullet.workers import WorkerError
 from torchdoor.backends.pybullet.world import GraspError
+from torchdoor.backends.workers import WorkerError
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
 from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
 from torchdoor.stats import markdown_table

@@ -358,7 +358,7 @@ def run(
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
 
-    ``simulator``: a shared simulator (:class:`torchdoor.backends.pybullet.workers.SharedSimulator`)
+    ``simulator``: a shared simulator (:class:`torchdoor.backends.workers.SharedSimulator`)
     whose workers this run uses (switched to this
     task with :meth:`BatchedSimulator.load` and left open; the results are those of a fresh
     simulator), so a series of runs starts its processes once; its ``n_workers`` replaces

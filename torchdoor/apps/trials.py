@@ -191,7 +191,7 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
     A folder that an earlier attempt (killed, or retried by Ray) left behind is continued from
     its checkpoint, the events past it purged; one without a checkpoint is cleared first.
 
-    ``simulator``: a :class:`torchdoor.backends.pybullet.workers.SharedSimulator` whose workers to
+    ``simulator``: a :class:`torchdoor.backends.workers.SharedSimulator` whose workers to
     use (see
     :func:`torchdoor.apps.run.run`), or ``None`` for workers of its own."""
     import socket
@@ -313,7 +313,7 @@ def execute(
 
         bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
     if not use_ray:
-        from torchdoor.backends.pybullet.workers import SharedSimulator
+        from torchdoor.backends.workers import SharedSimulator
 
         # one set of worker processes for the trials run here, switched from task to task
         shared = SharedSimulator(workers)

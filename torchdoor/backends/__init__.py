@@ -1,8 +1,10 @@
 """The backends: one folder per engine (or real arm), each implementing
 :class:`torchdoor.rollout.protocol.Backend`, found by name.
 
-``pybullet`` (:mod:`torchdoor.backends.pybullet`) is the one this release ships. A backend is
-imported only when asked for, so a command that uses one engine never loads another.
+``pybullet`` (:mod:`torchdoor.backends.pybullet`, the default) and ``mujoco``
+(:mod:`torchdoor.backends.mujoco`, ``pip install mujoco``). A backend is imported only when asked
+for, so a command that uses one engine never loads another; :mod:`torchdoor.backends.workers`
+runs any backend's worlds in worker processes.
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from typing import Any
 
 from torchdoor.config import ConfigError
 
-BACKENDS: dict[str, str] = {"pybullet": "torchdoor.backends.pybullet.engine:PyBulletBackend"}
+BACKENDS: dict[str, str] = {
+    "pybullet": "torchdoor.backends.pybullet.engine:PyBulletBackend",
+    "mujoco": "torchdoor.backends.mujoco.engine:MuJoCoBackend",
+}
 """Backend name -> ``module:class`` of its implementation."""
 
 
@@ -22,7 +27,13 @@ def get(name: str) -> Any:
     if name not in BACKENDS:
         raise ConfigError(f"unknown backend {name!r}; known: {', '.join(sorted(BACKENDS))}")
     module, cls = BACKENDS[name].split(":")
-    return getattr(importlib.import_module(module), cls)()
+    try:
+        return getattr(importlib.import_module(module), cls)()
+    except ImportError as exc:
+        raise ConfigError(
+            f"the {name} backend needs a package that is not installed ({exc.name}): "
+            f"pip install {exc.name}"
+        ) from None
 
 
 __all__ = ["BACKENDS", "get"]

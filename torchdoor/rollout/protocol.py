@@ -116,6 +116,10 @@ class Worlds(Protocol):
         or None; their state after it."""
         ...
 
+    def first(self, m: int) -> Worlds:
+        """The first ``m`` worlds as a :class:`Worlds` of their own (sharing their state)."""
+        ...
+
     def close(self) -> None: ...
 
 

@@ -80,6 +80,10 @@ class WorldBatch:
             latched=after[:, at["latched"]][:, 0] != 0.0,
         )
 
+    def first(self, m: int) -> WorldBatch:
+        """The first ``m`` worlds (the same :class:`World` objects)."""
+        return self if m == self.n_worlds else WorldBatch(self.members[:m])
+
     def close(self) -> None:
         for w in self.members:
             w.close()

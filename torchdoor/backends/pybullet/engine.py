@@ -7,8 +7,8 @@ from typing import Any
 
 from torchdoor.backends.pybullet.batch import WorldBatch
 from torchdoor.backends.pybullet.feasibility import check_mechanism
-from torchdoor.backends.pybullet.workers import BatchedSimulator
 from torchdoor.backends.pybullet.world import World
+from torchdoor.backends.workers import BatchedSimulator
 from torchdoor.robots import RobotSpec
 from torchdoor.rollout.protocol import SimSetup
 from torchdoor.tasks.schema import TaskSpec

@@ -1,14 +1,15 @@
 """The batched simulator: N worker processes x K worlds, one message per roll-out.
 
 :class:`BatchedSimulator` splits the E roll-outs of a learning cycle into shares, one per worker.
-A worker owns its share's PyBullet clients (created inside the worker, ``spawn`` start method) and
-runs whole roll-outs there with :func:`torchdoor.rollout.episode.run_rollouts`; only the
-plan and the recorded signals cross the process boundary (as numpy arrays). All randomness lives in
-the learner's plan and a world is reset before each roll-out, so a roll-out does not depend on which
-world runs it: each call deals the E roll-outs to the workers so that their predicted lengths (the
-same experiments' lengths in the last call of the same kind, greedy or exploring) balance
-(:func:`balanced_shares`), and the results come back in experiment order. With ``n_workers=0``
-the worlds live in the calling process (no multiprocessing).
+A worker owns its share's worlds (any backend's, built inside the worker by the backend's
+factory, ``spawn`` start method; PyBullet's by default) and runs whole roll-outs there with
+:func:`torchdoor.rollout.episode.run_rollouts`; only the plan and the recorded signals cross the
+process boundary (as numpy arrays). All randomness lives in the learner's plan and a world is
+reset before each roll-out, so a roll-out does not depend on which world runs it: each call
+deals the E roll-outs to the workers so that their predicted lengths (the same experiments'
+lengths in the last call of the same kind, greedy or exploring) balance
+(:func:`balanced_shares`), and the results come back in experiment order. With
+``n_workers=0`` the worlds live in the calling process (no multiprocessing).
 
 A worker exception reaches the caller as :class:`WorkerError` with the worker's traceback; a
 worker that dies or stops answering within ``timeout`` seconds is restarted and its share of the
@@ -25,17 +26,16 @@ import multiprocessing as mp
 import os
 import time
 import traceback
+from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
 import torch
 
-from torchdoor.backends.pybullet.batch import WorldBatch
-from torchdoor.backends.pybullet.world import World
 from torchdoor.interface import RolloutPlan, RolloutResult
 from torchdoor.rollout.episode import run_rollouts
-from torchdoor.rollout.protocol import SimSetup
+from torchdoor.rollout.protocol import SimSetup, Worlds
 
 log = logging.getLogger(__name__)
 
@@ -66,35 +66,49 @@ def _result_from_numpy(d: dict[str, np.ndarray]) -> RolloutResult:
     return RolloutResult(**{k: torch.from_numpy(v) for k, v in d.items()})
 
 
-class _LocalShare:
-    """K worlds and their kinematics in the current process."""
+WorldsFactory = Callable[[SimSetup, int], Worlds]
+"""``make(setup, K)``: K worlds of a backend (a module-level function: it is pickled into the
+worker processes)."""
 
-    def __init__(self, setup: SimSetup, n_worlds: int) -> None:
-        self.setup = setup
-        self.worlds = [
+
+def pybullet_worlds(setup: SimSetup, n_worlds: int) -> Worlds:
+    """K PyBullet worlds of ``setup`` (the default factory)."""
+    from torchdoor.backends.pybullet.batch import WorldBatch
+    from torchdoor.backends.pybullet.world import World
+
+    return WorldBatch(
+        [
             World(setup.task, setup.physics, dt=setup.rollout.dt, robot=setup.robot)
             for _ in range(n_worlds)
         ]
+    )
+
+
+class _LocalShare:
+    """K worlds and their kinematics in the current process."""
+
+    def __init__(self, setup: SimSetup, n_worlds: int, make: WorldsFactory) -> None:
+        self.setup = setup
+        self.worlds = make(setup, n_worlds)
         self.kin = setup.robot.kinematics()
 
     def run(self, plan: RolloutPlan) -> RolloutResult:
         """One roll-out per row of ``plan`` (at most K), on the first worlds."""
-        if plan.n_worlds > len(self.worlds):
-            raise ValueError(f"plan has {plan.n_worlds} worlds, this share {len(self.worlds)}")
+        if plan.n_worlds > self.worlds.n_worlds:
+            raise ValueError(f"plan has {plan.n_worlds} worlds, this share {self.worlds.n_worlds}")
         s = self.setup
-        worlds = self.worlds[: plan.n_worlds]
-        return run_rollouts(WorldBatch(worlds), self.kin, plan, s.rollout, s.controller, s.policy)
+        worlds = self.worlds.first(plan.n_worlds)
+        return run_rollouts(worlds, self.kin, plan, s.rollout, s.controller, s.policy)
 
     def close(self) -> None:
-        for w in self.worlds:
-            w.close()
+        self.worlds.close()
 
 
-def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int) -> None:
+def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int, make: WorldsFactory) -> None:
     """Worker process: build K worlds, then answer ``("run", plan)`` until ``("stop",)``."""
     torch.set_num_threads(1)
     try:
-        share = _LocalShare(setup, n_worlds)
+        share = _LocalShare(setup, n_worlds, make)
         conn.send(("ready", os.getpid()))
     except BaseException:
         conn.send(("error", traceback.format_exc()))
@@ -107,7 +121,7 @@ def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int) -> None:
             if msg[0] == "load":  # another task: new worlds, the same process
                 try:
                     share.close()
-                    share = _LocalShare(msg[1], n_worlds)
+                    share = _LocalShare(msg[1], n_worlds, make)
                     conn.send(("ready", os.getpid()))
                 except Exception:
                     conn.send(("error", traceback.format_exc()))
@@ -126,8 +140,15 @@ def _worker_main(conn: Connection, setup: SimSetup, n_worlds: int) -> None:
 
 class _Worker:
     def __init__(
-        self, ctx: Any, setup: SimSetup, n_worlds: int, worker_id: int, timeout: float
+        self,
+        ctx: Any,
+        setup: SimSetup,
+        n_worlds: int,
+        worker_id: int,
+        timeout: float,
+        make: WorldsFactory,
     ) -> None:
+        self.make = make
         self.setup, self.n_worlds, self.worker_id, self.timeout = (
             setup,
             n_worlds,
@@ -142,7 +163,7 @@ class _Worker:
         self.conn = parent
         self.proc = self.ctx.Process(
             target=_worker_main,
-            args=(child, self.setup, self.n_worlds),
+            args=(child, self.setup, self.n_worlds, self.make),
             daemon=True,
             name=f"torchdoor-sim-{self.worker_id}",
         )
@@ -241,6 +262,7 @@ class BatchedSimulator:
         n_workers: processes; 0 runs every world in this process.
         timeout: seconds a worker may take for one roll-out before it counts as hung.
         max_restarts: restarts of dead or hung workers allowed per call before giving up.
+        worlds: the backend's factory of K worlds (default PyBullet's, :func:`pybullet_worlds`).
     """
 
     def __init__(
@@ -250,9 +272,11 @@ class BatchedSimulator:
         n_workers: int = 0,
         timeout: float = 300.0,
         max_restarts: int = 3,
+        worlds: WorldsFactory | None = None,
     ) -> None:
         if n_worlds < 1:
             raise ValueError(f"n_worlds must be >= 1, got {n_worlds}")
+        self.make = worlds or pybullet_worlds
         self.setup = setup
         self.n_worlds = n_worlds
         self.n_workers = min(max(n_workers, 0), n_worlds)
@@ -264,7 +288,7 @@ class BatchedSimulator:
         # lengths (E,) of the last call's roll-outs, greedy (True) and exploring (False)
         self._last_length: dict[bool, np.ndarray] = {}
         if self.n_workers == 0:
-            self._local = _LocalShare(setup, n_worlds)
+            self._local = _LocalShare(setup, n_worlds, self.make)
             self.sizes = [n_worlds]
         else:
             bounds = np.linspace(0, n_worlds, self.n_workers + 1).round().astype(int)
@@ -272,7 +296,7 @@ class BatchedSimulator:
             ctx = mp.get_context("spawn")
             try:
                 for i, size in enumerate(self.sizes):
-                    self._workers.append(_Worker(ctx, setup, size, i, timeout))
+                    self._workers.append(_Worker(ctx, setup, size, i, timeout, self.make))
                 for w in self._workers:
                     w.wait_ready()
             except BaseException:
@@ -373,7 +397,7 @@ class BatchedSimulator:
         self.setup = setup
         if self._local is not None:
             self._local.close()
-            self._local = _LocalShare(setup, self.n_worlds)
+            self._local = _LocalShare(setup, self.n_worlds, self.make)
             return
         if not self._workers:
             raise RuntimeError("BatchedSimulator is closed")

@@ -1,0 +1,133 @@
+"""The MuJoCo backend: the task files compiled to MJCF, its worlds against PyBullet's, the
+export, and learning end to end (``--backend mujoco``)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+mujoco = pytest.importorskip("mujoco", reason="the MuJoCo backend needs: pip install mujoco")
+
+from torchdoor.backends import get  # noqa: E402
+from torchdoor.backends.mujoco.scene import build_spec  # noqa: E402
+from torchdoor.backends.mujoco.world import MuJoCoWorlds  # noqa: E402
+from torchdoor.robots import load_robot  # noqa: E402
+from torchdoor.rollout.episode import run_rollouts  # noqa: E402
+from torchdoor.rollout.protocol import SimSetup  # noqa: E402
+from torchdoor.tasks.schema import builtin_tasks, load_task  # noqa: E402
+from torchdoor.training.algorithm import Learner  # noqa: E402
+from torchdoor.training.settings import load_config  # noqa: E402
+
+CFG = load_config()
+
+
+def _setup(task: str, robot: str = "lwr4") -> SimSetup:
+    c = CFG
+    return SimSetup(load_task(task), c.physics, c.rollout, c.controller, c.policy,
+                    load_robot(robot))  # fmt: skip
+
+
+@pytest.mark.parametrize("robot", ["lwr4", "iiwa", "panda"])
+def test_every_shipped_task_compiles_on_every_arm(robot: str) -> None:
+    """The arm's 7 joints and motors, the mechanism's two joints, one weld, at the inner step."""
+    for name in builtin_tasks():
+        spec, names = build_spec(load_task(name), load_robot(robot), dt=0.002)
+        model = spec.compile()
+        assert (model.nq, model.nu, model.neq) == (9, 7, 1), name
+        assert model.opt.timestep == 0.002
+        assert model.body(names.grip_body).id > 0 and model.body(names.tool_body).id > 0
+
+
+def test_the_arm_holds_itself_under_gravity_compensation() -> None:
+    """No law, no grasp: gravity compensation alone holds the LWR4 within 1e-6 rad over 1 s."""
+    w = MuJoCoWorlds(load_task("door"), load_robot("lwr4"), CFG.physics, 0.002, 1)
+    w.reset()
+    m, d = w.models[0], w.datas[0]
+    d.eq_active[w.ix.weld] = 0
+    q0 = d.qpos[w.ix.arm_q].copy()
+    for _ in range(500):
+        d.ctrl[:] = 0.0
+        mujoco.mj_step(m, d)
+    assert np.abs(d.qpos[w.ix.arm_q] - q0).max() < 1e-6
+
+
+def test_the_grasp_starts_closed_and_the_latch_holds() -> None:
+    """After reset the tool is at the grip (< 1e-5 m) and the weld is satisfied; a push on the
+    latched opening moves it at most the latch's play (plus the limit's softness)."""
+    task = load_task("door")
+    w = MuJoCoWorlds(task, load_robot("lwr4"), CFG.physics, 0.002, 1)
+    w.reset()
+    s = w.state([0])
+    assert s.grasp_error[0] < 1e-5 and s.latched[0]
+    m, d = w.models[0], w.datas[0]
+    for _ in range(500):  # 20 N m opening the door, nothing on the handle
+        d.qfrc_applied[w.ix.opening_v] = 20.0
+        mujoco.mj_step(m, d)
+    assert d.qpos[w.ix.opening_q] < task.latch.play + 2e-3
+
+
+@pytest.mark.parametrize("task", ["door", "sliding_door", "flap", "knob_door"])
+def test_rollouts_agree_with_pybullet(task: str) -> None:
+    """The same plan (seed 0, two experiments, the controller exploring) in both engines: the
+    same experiments open, at nearly the same time and opening."""
+    setup = _setup(task)
+    t = setup.task
+    out = {}
+    for name in ("pybullet", "mujoco"):
+        worlds = get(name).worlds(setup, 2)
+        plan = Learner(CFG, t.target, 2, n_dims=6 if t.learn_torques else 3, seed=0).plan()
+        try:
+            out[name] = run_rollouts(worlds, setup.robot.kinematics(), plan, CFG.rollout,
+                                     CFG.controller, CFG.policy)  # fmt: skip
+        finally:
+            worlds.close()
+    pb_r, mj_r = out["pybullet"], out["mujoco"]
+    assert torch.equal(pb_r.success, mj_r.success)
+    assert (pb_r.fault == 0).all() and (mj_r.fault == 0).all()
+    assert (pb_r.length - mj_r.length).abs().max() <= 5  # learning samples of 0.1 s
+    assert (pb_r.max_opening - mj_r.max_opening).abs().max() < 0.03
+
+
+def test_the_exported_scene_loads_in_plain_mujoco(tmp_path: Path) -> None:
+    """``python -m torchdoor.export`` writes MJCF that a process without torchdoor loads; its
+    ``home`` keyframe is the grasp, where the weld holds (constraint error < 1e-5)."""
+    from torchdoor.apps.export import main
+
+    out = tmp_path / "scene.xml"
+    assert main(["--task", "cabinet_door", "--robot", "iiwa", "--out", str(out)]) == 0
+    code = (
+        "import sys, json, mujoco\n"
+        f"m = mujoco.MjModel.from_xml_path({str(out)!r}); d = mujoco.MjData(m)\n"
+        "mujoco.mj_resetDataKeyframe(m, d, 0); mujoco.mj_forward(m, d)\n"
+        "print(json.dumps([m.nq, m.nu, m.neq, float(abs(d.efc_pos[:6]).max()),\n"
+        "                  any(k.startswith('torchdoor') for k in sys.modules)]))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    nq, nu, neq, err, imported = json.loads(res.stdout.strip().splitlines()[-1])
+    assert (nq, nu, neq) == (9, 7, 1) and err < 1e-5 and not imported
+
+
+def test_the_mechanism_checks_say_they_are_pybullets() -> None:
+    from torchdoor.apps.check import main
+
+    assert main(["--backend", "mujoco", "--tasks", "door"]) == 2
+
+
+@pytest.mark.slow
+def test_learning_on_mujoco_end_to_end(tmp_path: Path) -> None:
+    """The learner on MuJoCo worlds in worker processes: the door, 4 x 6, every experiment
+    learns; the run folder says which backend ran it."""
+    from torchdoor.apps.learn import main
+
+    args = ["--backend", "mujoco", "--experiments", "4", "--rollouts", "6", "--workers", "2",
+            "--no-progress", "--logdir", str(tmp_path / "run")]  # fmt: skip
+    assert main(args) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["success_rate"] == 1.0
+    assert "backend: mujoco" in (tmp_path / "run" / "config.yaml").read_text()

@@ -1,0 +1,284 @@
+"""K MuJoCo worlds of one task as one :class:`~torchdoor.rollout.protocol.Worlds`.
+
+Each world is its own :class:`mujoco.MjModel` copy and :class:`mujoco.MjData` of the scene of
+:func:`~torchdoor.backends.mujoco.scene.build_spec` (a copy each, because the latch switches the
+opening joint's range in the model, as PyBullet's latch switches its joint limits). At every
+inner step of ``dt`` a world runs, before ``mj_step``, what PyBullet's inner loop runs:
+
+* the arm: ``tau = bias + gain [q; qdot]`` (numpy's arithmetic, in numpy's order), minus the
+  speed guard's damping on the speed above its onset, as the motors' controls; MuJoCo adds the
+  exact gravity compensation ``g(q)`` (``gravcomp``) and clips the total at the torque limits;
+* the mechanism: each return spring's force ``-k (q - rest)`` on its joint; the latch freed
+  once the handle reaches ``latch.threshold`` (the opening joint's full range) and engaged again
+  once the handle is back below it with the opening below ``latch.relatch_below`` (its range
+  cut to ``[lower, max(play, opening)]``).
+
+The grasp configuration and the arm's limits are those PyBullet's worlds use (one PyBullet
+world of the task per process finds them, :func:`grasp_and_limits`), so both engines start a
+roll-out from the same configuration under the same limits.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from torchdoor.backends.mujoco.scene import SceneNames, build_spec
+from torchdoor.interface import PhysicsSettings
+from torchdoor.robots import RobotSpec
+from torchdoor.rollout.protocol import ArmLimits, StepState
+from torchdoor.tasks.schema import TaskSpec
+
+_GRASPS: dict[tuple, tuple[np.ndarray, ArmLimits]] = {}
+
+
+def grasp_and_limits(
+    task: TaskSpec, robot: RobotSpec, physics: PhysicsSettings, dt: float
+) -> tuple[np.ndarray, ArmLimits]:
+    """The grasp configuration (n,) rad and the arm's :class:`ArmLimits`, as PyBullet's worlds
+    have them (its grasp search, its reading of the URDF and the robot file); once per process
+    and task. Raises :class:`~torchdoor.backends.pybullet.world.GraspError` where the arm cannot
+    reach the handle."""
+    key = (task, robot, physics, dt)
+    if key not in _GRASPS:
+        from torchdoor.backends.pybullet.world import World
+
+        w = World(task, physics, dt=dt, robot=robot)
+        try:
+            r = w.robot
+            limits = ArmLimits(r.lower, r.upper, r.velocity_limits, r.torque_limits)
+            _GRASPS[key] = (np.asarray(w.q_grasp, dtype=float).copy(), limits)
+        finally:
+            w.close()
+    q, limits = _GRASPS[key]
+    return q.copy(), limits
+
+
+def weld_data(d: mujoco.MjData, ix: _Indices, grip: np.ndarray) -> np.ndarray:
+    """The grasp weld's data (11,) for the arm where ``d`` holds it now: anchored at the grip
+    point ``grip`` (3,) m of the grip body (body 2), that point held where it is now in the tool
+    body's frame, the grip body's orientation relative to the tool's (quaternion wxyz), torque
+    scale 1."""
+    p1, p2 = d.xpos[ix.tool], d.xpos[ix.grip]
+    rel_q, inv = np.zeros(4), np.zeros(4)
+    mujoco.mju_negQuat(inv, d.xquat[ix.tool])
+    mujoco.mju_mulQuat(rel_q, inv, d.xquat[ix.grip])
+    anchor = p2 + d.xmat[ix.grip].reshape(3, 3) @ grip
+    rel_p = d.xmat[ix.tool].reshape(3, 3).T @ (anchor - p1)
+    return np.concatenate([grip, rel_p, rel_q, [1.0]])
+
+
+class _Indices:
+    """Where a scene's arm, mechanism and grasp live in its model's arrays."""
+
+    def __init__(self, model: mujoco.MjModel, names: SceneNames) -> None:
+        arm = [model.joint(j) for j in names.arm_joints]
+        self.arm_q = np.array([int(model.jnt_qposadr[j.id]) for j in arm])
+        self.arm_v = np.array([int(model.jnt_dofadr[j.id]) for j in arm])
+        self.actuators = np.array([model.actuator(a).id for a in names.actuators])
+        o, h = model.joint(names.opening_joint), model.joint(names.handle_joint)
+        self.opening_joint = o.id
+        self.opening_q, self.handle_q = int(model.jnt_qposadr[o.id]), int(model.jnt_qposadr[h.id])
+        self.opening_v, self.handle_v = int(model.jnt_dofadr[o.id]), int(model.jnt_dofadr[h.id])
+        self.tool = model.body(names.tool_body).id
+        self.grip = model.body(names.grip_body).id
+        self.weld = model.equality(names.grasp).id
+
+
+class MuJoCoWorlds:
+    """K MuJoCo worlds of ``task`` on ``robot``, stepped together.
+
+    Args:
+        task, robot: the task and the arm's files. physics: gravity, solver iterations.
+        dt: the inner loop's step (s). n_worlds: K.
+    """
+
+    def __init__(
+        self,
+        task: TaskSpec,
+        robot: RobotSpec,
+        physics: PhysicsSettings,
+        dt: float,
+        n_worlds: int,
+    ) -> None:
+        if n_worlds < 1:
+            raise ValueError(f"n_worlds must be >= 1, got {n_worlds}")
+        self.task, self.robot, self.n_worlds = task, robot, n_worlds
+        q_grasp, self.limits = grasp_and_limits(task, robot, physics, dt)
+        spec, self.names = build_spec(task, robot, physics, dt, self.limits)
+        model = spec.compile()
+        self.models = [copy.deepcopy(model) for _ in range(n_worlds)]
+        self.datas = [mujoco.MjData(m) for m in self.models]
+        self.ix = _Indices(model, self.names)
+        self.q_grasp = np.tile(q_grasp, (n_worlds, 1))
+        self._grip = np.asarray(task.grasp.grip, dtype=float)
+        self._springs = [
+            (adr_q, adr_v, s.spring_stiffness, s.spring_rest)
+            for adr_q, adr_v, s in (
+                (self.ix.opening_q, self.ix.opening_v, task.opening),
+                (self.ix.handle_q, self.ix.handle_v, task.handle),
+            )
+            if s.spring_stiffness > 0
+        ]
+        self.latched = np.ones(n_worlds, dtype=bool)
+        self.latch_enabled = True
+
+    # ------------------------------------------------------------------ latch
+    def _set_latch(self, k: int, latched: bool, opening: float = 0.0) -> None:
+        spec = self.task.opening
+        upper = max(self.task.latch.play, opening) if latched else spec.upper
+        self.models[k].jnt_range[self.ix.opening_joint] = (spec.lower, upper)
+        self.latched[k] = latched
+
+    def _mechanism_rules(self, k: int) -> None:
+        """The springs' forces for the coming step and the latch's rule (PyBullet's
+        ``Mechanism.pre_step``)."""
+        d, ix = self.datas[k], self.ix
+        for adr_q, adr_v, stiffness, rest in self._springs:
+            d.qfrc_applied[adr_v] = -stiffness * (d.qpos[adr_q] - rest)
+        if not self.latch_enabled:
+            return
+        handle, opening = d.qpos[ix.handle_q], d.qpos[ix.opening_q]
+        latch = self.task.latch
+        if self.latched[k]:
+            if handle >= latch.threshold:
+                self._set_latch(k, False)
+        elif handle < latch.threshold and opening < latch.relatch_below:
+            self._set_latch(k, True, opening)
+
+    # ------------------------------------------------------------------ Worlds
+    def reset(self) -> tuple[np.ndarray, np.ndarray]:
+        """Mechanism closed and latched, the arm at the grasp configuration at rest, the grasp
+        welded at the tool's pose relative to the grip there."""
+        ix = self.ix
+        for k, (m, d) in enumerate(zip(self.models, self.datas, strict=True)):
+            mujoco.mj_resetData(m, d)
+            d.qpos[ix.arm_q] = self.q_grasp[k]
+            self._set_latch(k, True, 0.0)
+            m.eq_active0[ix.weld] = 0
+            d.eq_active[ix.weld] = 0
+            mujoco.mj_forward(m, d)
+            m.eq_data[ix.weld, :11] = weld_data(d, ix, self._grip)
+            d.eq_active[ix.weld] = 1
+            mujoco.mj_forward(m, d)
+        q = np.stack([d.qpos[ix.arm_q] for d in self.datas])
+        qd = np.stack([d.qvel[ix.arm_v] for d in self.datas])
+        return q, qd
+
+    def step(
+        self,
+        rows: np.ndarray,
+        bias: np.ndarray,
+        gain: np.ndarray,
+        n_steps: int,
+        guard: tuple[np.ndarray, np.ndarray] | None,
+    ) -> StepState:
+        ix = self.ix
+        run = [int(k) for k in rows]
+        n = len(ix.arm_q)
+        x = np.empty((len(run), 2 * n))
+        for _ in range(n_steps):
+            for i, k in enumerate(run):
+                d = self.datas[k]
+                x[i, :n] = d.qpos[ix.arm_q]
+                x[i, n:] = d.qvel[ix.arm_v]
+            tau = bias + (gain * x[:, None, :]).sum(-1)
+            if guard is not None:
+                qd = x[:, n:]
+                excess = np.abs(qd) - guard[0]
+                if np.fmax.reduce(excess, axis=None) > 0:
+                    tau = tau - guard[1] * np.sign(qd) * np.maximum(excess, 0.0)
+            for i, k in enumerate(run):
+                m, d = self.models[k], self.datas[k]
+                d.ctrl[ix.actuators] = tau[i]
+                self._mechanism_rules(k)
+                mujoco.mj_step(m, d)
+        return self.state(run)
+
+    def state(self, rows: Sequence[int]) -> StepState:
+        """The :class:`StepState` of the worlds ``rows`` now."""
+        ix = self.ix
+        ds = [self.datas[k] for k in rows]
+        tool = np.stack([d.xpos[ix.tool] for d in ds])
+        grip = np.stack([d.xpos[ix.grip] + d.xmat[ix.grip].reshape(3, 3) @ self._grip for d in ds])
+        return StepState(
+            q=np.stack([d.qpos[ix.arm_q] for d in ds]),
+            qd=np.stack([d.qvel[ix.arm_v] for d in ds]),
+            tool=tool,
+            grasp_error=np.linalg.norm(tool - grip, axis=1),
+            grip_wrench=np.stack([self._grip_wrench(k) for k in rows]),
+            opening=np.array([d.qpos[ix.opening_q] for d in ds]),
+            handle=np.array([d.qpos[ix.handle_q] for d in ds]),
+            latched=self.latched[list(rows)].copy(),
+        )
+
+    def _grip_wrench(self, k: int) -> np.ndarray:
+        """The weld's force and torque on the grip body (6,) N, N m, world frame: what the arm
+        exerts on the mechanism (MuJoCo's constraint force on body 2 of the weld, negated)."""
+        d = self.datas[k]
+        rows = np.flatnonzero(
+            (d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.ix.weld)
+        )
+        if len(rows) != 6:
+            return np.zeros(6)
+        return -np.asarray(d.efc_force[rows], dtype=float)
+
+    def first(self, m: int) -> MuJoCoWorlds:
+        """The first ``m`` worlds (their models and data shared with these)."""
+        if m == self.n_worlds:
+            return self
+        view = copy.copy(self)
+        view.n_worlds = m
+        view.models, view.datas = self.models[:m], self.datas[:m]
+        view.q_grasp, view.latched = self.q_grasp[:m], self.latched[:m]
+        return view
+
+    def close(self) -> None:
+        self.models, self.datas = [], []
+
+
+def export_scene(
+    task: TaskSpec,
+    robot: RobotSpec,
+    path: Path,
+    physics: PhysicsSettings | None = None,
+    dt: float = 0.002,
+) -> Path:
+    """Write the MuJoCo scene of ``task`` on ``robot`` to ``path`` (MJCF) as a user's own tools
+    load it: the grasp welded at the arm's grasp configuration, kept as the keyframe ``home``;
+    the latch open and the springs absent (torchdoor's per-step rules; the header says their
+    numbers)."""
+    physics = physics or PhysicsSettings()
+    q_grasp, limits = grasp_and_limits(task, robot, physics, dt)
+    spec, names = build_spec(task, robot, physics, dt, limits)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    ix = _Indices(model, names)
+    data.qpos[ix.arm_q] = q_grasp
+    mujoco.mj_forward(model, data)
+    weld = next(e for e in spec.equalities if e.name == names.grasp)
+    weld.data[:11] = weld_data(data, ix, np.asarray(task.grasp.grip, dtype=float))
+    spec.add_key(name="home", qpos=list(data.qpos))
+    springs = [
+        f"{name}: {s.spring_stiffness:g} per unit about rest {s.spring_rest:g}"
+        for name, s in (("opening", task.opening), ("handle", task.handle))
+        if s.spring_stiffness > 0
+    ]
+    latch = task.latch
+    spec.comment = (
+        f" torchdoor task '{task.name}' on the {robot.name}. Applied by torchdoor at every step, "
+        f"not in this file: the latch (the opening joint {names.opening_joint} held within "
+        f"[{task.opening.lower:g}, {latch.play:g}] until the handle joint {names.handle_joint} "
+        f"reaches {latch.threshold:g}; relatched below it with the opening below "
+        f"{latch.relatch_below:g}) and the return springs ({'; '.join(springs) or 'none'}). "
+    )
+    spec.compile()
+    path.write_text(spec.to_xml())
+    return path
+
+
+__all__ = ["MuJoCoWorlds", "export_scene", "grasp_and_limits", "weld_data"]
