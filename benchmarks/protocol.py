@@ -93,12 +93,14 @@ def run_one(
             tensorboard=False,
             simulator=shared,
             robot=robot,
+            **({"backend": args.backend} if args.backend != "pybullet" else {}),
         )
     kinds = classify(res.learner)
     h = res.learner.history
     record = {
         "task": task.name,
         "robot": robot.name,
+        "backend": args.backend,
         "seed": seed,
         "rollouts_to_learn": res.learner.rollouts_to_learn(),
         "kinds": kinds,
@@ -304,6 +306,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--config", type=Path, default=None)
     ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
+    ap.add_argument("--backend", default="pybullet", help="the engine (pybullet, mujoco)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", type=Path, required=True, help="folder of per-(task, seed) records")
     ap.add_argument(
@@ -322,7 +325,13 @@ def main() -> None:
     records = []
     from torchdoor.backends.workers import SharedSimulator
 
-    shared = SharedSimulator(args.workers)  # worker processes start once, for every record
+    factory = None
+    if args.backend != "pybullet":
+        from torchdoor.backends import get
+
+        factory = get(args.backend).factory
+    # worker processes start once, for every record
+    shared = SharedSimulator(args.workers, worlds=factory)
     for task in expand(args.tasks):
         for seed in args.seeds:
             rec = run_one(task, seed, args, args.out, shared)

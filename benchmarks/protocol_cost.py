@@ -14,6 +14,7 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
     python benchmarks/protocol_cost.py --keep /tmp/records  # keep the learning records too
     python benchmarks/protocol_cost.py --paths python plugin --repeats 2  # the two inner loops
     python benchmarks/protocol_cost.py --checkouts /tmp/before /tmp/after  # two checkouts
+    python benchmarks/protocol_cost.py --backends pybullet mujoco  # two engines
 
 With ``--paths A B`` it times the protocol on each inner-loop path (``physics.inner_loop``) side
 by side in one run: every task on its own, the paths in turn (A B, then B A for the next task or
@@ -87,6 +88,7 @@ def run_protocol(
     sets: list[str],
     keep: Path | None = None,
     checkout: Path | None = None,
+    extra: tuple[str, ...] = (),
 ) -> tuple[list[dict], float, int]:
     """One ``protocol.py`` child over ``tasks`` with the ``--set`` values ``sets`` (of
     ``checkout``, run from its source, where given): its records, wall time (s) and the peak PSS
@@ -100,7 +102,7 @@ def run_protocol(
     with folder or tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, str(protocol), "--tasks", *tasks, "--seeds", str(args.seed)]
         cmd += ["--workers", str(args.workers), "--out", out]
-        cmd += ["-e", str(args.experiments), "-r", str(args.rollouts)]
+        cmd += ["-e", str(args.experiments), "-r", str(args.rollouts), *extra]
         for s in sets:
             cmd += ["--set", s]
         if args.robot is not None:
@@ -132,16 +134,30 @@ def _learning(record: dict) -> tuple:
     return tuple(record["kinds"]), tuple(record.get("rollouts_to_learn", ()))
 
 
+def _summary(learning: tuple) -> str:
+    """``k/n, mean`` of one record's learning (:func:`_learning`)."""
+    kinds, rtl = learning
+    got = [r for r in rtl if r is not None]
+    k = sum(kind == "learned" for kind in kinds)
+    mean = f"{sum(got) / len(got):.2f}" if got else "-"
+    return f"{k}/{len(kinds)}, {mean}"
+
+
 def compare_paths(args: argparse.Namespace) -> None:
     """``--paths A B`` (two inner-loop paths) or ``--checkouts A B`` (two source checkouts):
     each task on both, in turn, side by side."""
+    variants: dict[str, tuple[list[str], Path | None, tuple[str, ...]]]
     if args.checkouts:
         a, b = (str(c) for c in args.checkouts)
-        variants = {a: ([], args.checkouts[0]), b: ([], args.checkouts[1])}
+        variants = {a: ([], args.checkouts[0], ()), b: ([], args.checkouts[1], ())}
         what = "two checkouts"
+    elif args.backends:
+        a, b = args.backends
+        variants = {x: ([], None, ("--backend", x)) for x in args.backends}
+        what = "two backends"
     else:
         a, b = args.paths
-        variants = {p: ([f"physics.inner_loop={p}"], None) for p in args.paths}
+        variants = {p: ([f"physics.inner_loop={p}"], None, ()) for p in args.paths}
         what = "two inner-loop paths"
     rows, totals, same = [], {a: 0.0, b: 0.0}, True
     turn = 0
@@ -151,25 +167,28 @@ def compare_paths(args: argparse.Namespace) -> None:
             turn += 1
             walls, learned = {}, {}
             for path in order:
-                extra, checkout = variants[path]
-                records, wall, _ = run_protocol(args, [task], [*args.set, *extra], None, checkout)
+                sets, checkout, extra = variants[path]
+                records, wall, _ = run_protocol(
+                    args, [task], [*args.set, *sets], None, checkout, extra
+                )
                 walls[path] = wall
                 learned[path] = _learning(records[0])
                 totals[path] += wall
             agree = learned[a] == learned[b]
             same &= agree
-            k = sum(kind == "learned" for kind in learned[a][0])
-            rows.append((task, order, walls, k, len(learned[a][0]), agree))
+            rows.append((task, order, walls, {v: _summary(learned[v]) for v in (a, b)}, agree))
     print(
         f"one-seed protocol on {what}, seed {args.seed}, {args.robot or 'lwr4'}, "
         f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, settings "
         f"{args.set}; each cell one protocol.py process (start-up included)\n"
     )
-    print(f"| task | order | {a} (s) | {b} (s) | {a} / {b} | learned | records agree |")
+    print(f"| task | order | {a} (s) | {b} (s) | {a} / {b} | learned, mean roll-outs to learn "
+          f"({a}; {b}) | records agree |")  # fmt: skip
     print("|---|---|---:|---:|---:|---|---|")
-    for task, order, walls, k, n, agree in rows:
+    for task, order, walls, learned_, agree in rows:
         print(f"| {task} | {' then '.join(order)} | {walls[a]:.1f} | {walls[b]:.1f} | "
-              f"{walls[a] / walls[b]:.2f} | {k}/{n} | {'yes' if agree else 'NO'} |")  # fmt: skip
+              f"{walls[a] / walls[b]:.2f} | {learned_[a]}; {learned_[b]} | "
+              f"{'yes' if agree else 'NO'} |")  # fmt: skip
     print(f"\ntotal: {a} {totals[a]:.0f} s, {b} {totals[b]:.0f} s, {a} / {b} = "
           f"{totals[a] / totals[b]:.2f}; learning records agree on every task: {same}")  # fmt: skip
 
@@ -201,13 +220,19 @@ def main() -> None:
         help="time two source checkouts side by side (each its own benchmarks/protocol.py)",
     )
     ap.add_argument(
-        "--repeats", type=int, default=1, help="with --paths or --checkouts: rounds over the tasks"
+        "--backends",
+        nargs=2,
+        metavar=("A", "B"),
+        help="time the protocol on two backends side by side (e.g. --backends pybullet mujoco)",
+    )
+    ap.add_argument(
+        "--repeats", type=int, default=1, help="with --paths, --checkouts or --backends: rounds"
     )
     args = ap.parse_args()
     if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
         sys.exit(f"--keep {args.keep}: not empty (protocol.py would skip its finished records)")
 
-    if args.paths or args.checkouts:
+    if args.paths or args.checkouts or args.backends:
         compare_paths(args)
         return
     records, wall, peak = run_protocol(args, args.tasks, args.set, args.keep)

@@ -94,6 +94,29 @@ def test_rollouts_agree_with_pybullet(task: str) -> None:
     assert (pb_r.max_opening - mj_r.max_opening).abs().max() < 0.03
 
 
+@pytest.mark.parametrize(("task", "robot"), [("door", "lwr4"), ("drawer_knob", "iiwa")])
+def test_the_compiled_inner_loop_is_the_python_loop_bit_for_bit(task: str, robot: str) -> None:
+    """The C stepper (``stepper.c``) and the Python loop of :class:`MuJoCoWorlds` give the
+    same roll-outs to the last bit (seed 1, four experiments, the controller exploring)."""
+    from torchdoor.backends.mujoco import stepper
+
+    if stepper.load() is None:
+        pytest.skip("no C compiler built the MuJoCo inner loop")
+    out = []
+    for mode in ("python", "plugin"):
+        cfg = load_config(overrides=[f"physics.inner_loop={mode}"])
+        setup = SimSetup(load_task(task), cfg.physics, cfg.rollout, cfg.controller, cfg.policy,
+                         load_robot(robot))  # fmt: skip
+        worlds = get("mujoco").worlds(setup, 4)
+        assert (worlds._lib is None) == (mode == "python")
+        t = setup.task
+        plan = Learner(cfg, t.target, 4, n_dims=6 if t.learn_torques else 3, seed=1).plan()
+        out.append(run_rollouts(worlds, setup.robot.kinematics(), plan, cfg.rollout,
+                                cfg.controller, cfg.policy))  # fmt: skip
+    for f in out[0].__dataclass_fields__:
+        assert torch.equal(getattr(out[0], f), getattr(out[1], f)), f
+
+
 def test_the_exported_scene_loads_in_plain_mujoco(tmp_path: Path) -> None:
     """``python -m torchdoor.export`` writes MJCF that a process without torchdoor loads; its
     ``home`` keyframe is the grasp, where the weld holds (constraint error < 1e-5)."""

@@ -437,8 +437,9 @@ class SharedSimulator:
     setup (:meth:`BatchedSimulator.load`), so only a change of the number of worlds starts new
     processes. Close it (or use it as a context manager) when the runs are done."""
 
-    def __init__(self, n_workers: int) -> None:
+    def __init__(self, n_workers: int, worlds: WorldsFactory | None = None) -> None:
         self.n_workers = n_workers
+        self.make = worlds
         self.sim: BatchedSimulator | None = None
 
     def get(self, setup: SimSetup, n_worlds: int) -> BatchedSimulator:
@@ -446,7 +447,7 @@ class SharedSimulator:
         (the caller loads ``setup`` into an open one: :meth:`BatchedSimulator.load`)."""
         if self.sim is None or self.sim.n_worlds != n_worlds:
             self.close()
-            self.sim = BatchedSimulator(setup, n_worlds, n_workers=self.n_workers)
+            self.sim = BatchedSimulator(setup, n_worlds, n_workers=self.n_workers, worlds=self.make)
         return self.sim
 
     def close(self) -> None:

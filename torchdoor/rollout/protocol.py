@@ -135,9 +135,12 @@ class Backend(Protocol):
 
     Attributes:
         name: the name ``--backend`` takes.
+        factory: ``factory(setup, K)`` builds K :class:`Worlds` of a setup (a module-level
+            function: worker processes receive it pickled).
     """
 
     name: str
+    factory: Any
 
     def simulator(self, setup: SimSetup, n_worlds: int, n_workers: int) -> Any:
         """A :class:`Simulator` of ``n_worlds`` worlds on ``n_workers`` processes (0: this one);

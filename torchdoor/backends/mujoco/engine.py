@@ -22,11 +22,12 @@ class MuJoCoBackend:
     """MuJoCo worlds (``pip install mujoco``) in ``n_workers`` processes."""
 
     name = "mujoco"
+    factory = staticmethod(make_worlds)  # K worlds of a setup, pickled into worker processes
 
     def simulator(self, setup: SimSetup, n_worlds: int, n_workers: int) -> Any:
         from torchdoor.backends.workers import BatchedSimulator
 
-        return BatchedSimulator(setup, n_worlds, n_workers=n_workers, worlds=make_worlds)
+        return BatchedSimulator(setup, n_worlds, n_workers=n_workers, worlds=self.factory)
 
     def worlds(self, setup: SimSetup, n_worlds: int) -> MuJoCoWorlds:
         return make_worlds(setup, n_worlds)

@@ -21,12 +21,14 @@ roll-out from the same configuration under the same limits.
 from __future__ import annotations
 
 import copy
+import ctypes
 from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from torchdoor.backends.mujoco import stepper
 from torchdoor.backends.mujoco.scene import SceneNames, build_spec
 from torchdoor.interface import PhysicsSettings
 from torchdoor.robots import RobotSpec
@@ -126,6 +128,35 @@ class MuJoCoWorlds:
         ]
         self.latched = np.ones(n_worlds, dtype=bool)
         self.latch_enabled = True
+        # the inner loop in C where it builds (physics.inner_loop), in Python otherwise
+        self._lib = stepper.load(physics.inner_loop)
+        self._params = [self._world_params() for _ in range(n_worlds)]
+
+    def _world_params(self) -> stepper.WorldParams:
+        """One world's indices and rules for the compiled inner loop."""
+        ix, task, p = self.ix, self.task, stepper.WorldParams()
+        n = len(ix.arm_q)
+        p.n = n
+        p.qadr[:n], p.vadr[:n], p.act[:n] = (
+            ix.arm_q.tolist(),
+            ix.arm_v.tolist(),
+            ix.actuators.tolist(),
+        )
+        p.opening_q, p.opening_v, p.handle_q, p.handle_v = (
+            ix.opening_q,
+            ix.opening_v,
+            ix.handle_q,
+            ix.handle_v,
+        )
+        p.opening_jnt = ix.opening_joint
+        p.n_springs = len(self._springs)
+        for s, (adr_q, adr_v, k, rest) in enumerate(self._springs):
+            p.spring_q[s], p.spring_v[s], p.spring_k[s], p.spring_rest[s] = adr_q, adr_v, k, rest
+        latch, spec = task.latch, task.opening
+        p.latch_enabled, p.latched = int(self.latch_enabled), 1
+        p.threshold, p.relatch_below, p.play = latch.threshold, latch.relatch_below, latch.play
+        p.lower, p.upper = spec.lower, spec.upper
+        return p
 
     # ------------------------------------------------------------------ latch
     def _set_latch(self, k: int, latched: bool, opening: float = 0.0) -> None:
@@ -133,6 +164,8 @@ class MuJoCoWorlds:
         upper = max(self.task.latch.play, opening) if latched else spec.upper
         self.models[k].jnt_range[self.ix.opening_joint] = (spec.lower, upper)
         self.latched[k] = latched
+        if hasattr(self, "_params"):
+            self._params[k].latched = int(latched)
 
     def _mechanism_rules(self, k: int) -> None:
         """The springs' forces for the coming step and the latch's rule (PyBullet's
@@ -179,6 +212,9 @@ class MuJoCoWorlds:
     ) -> StepState:
         ix = self.ix
         run = [int(k) for k in rows]
+        if self._lib is not None:
+            self._step_in_c(run, bias, gain, n_steps, guard)
+            return self.state(run)
         n = len(ix.arm_q)
         x = np.empty((len(run), 2 * n))
         for _ in range(n_steps):
@@ -198,6 +234,30 @@ class MuJoCoWorlds:
                 self._mechanism_rules(k)
                 mujoco.mj_step(m, d)
         return self.state(run)
+
+    def _step_in_c(
+        self,
+        run: list[int],
+        bias: np.ndarray,
+        gain: np.ndarray,
+        n_steps: int,
+        guard: tuple[np.ndarray, np.ndarray] | None,
+    ) -> None:
+        """:meth:`step` with the compiled loop: one call per world for all ``n_steps``."""
+        n = len(self.ix.arm_q)
+        bias = np.ascontiguousarray(bias, dtype=np.float64)
+        gain = np.ascontiguousarray(gain, dtype=np.float64)
+        steps = self._lib.torchdoor_mj_steps  # type: ignore[union-attr]
+        for i, k in enumerate(run):
+            p = self._params[k]
+            p.guard_on = int(guard is not None)
+            if guard is not None:
+                p.onset[:n], p.gdamp[:n] = guard[0].tolist(), guard[1].tolist()
+            code = steps(self.models[k]._address, self.datas[k]._address, ctypes.byref(p),
+                         bias[i].ctypes.data, gain[i].ctypes.data, n_steps)  # fmt: skip
+            if code != 0:
+                raise stepper.StepperError(f"the compiled inner loop refused world {k}")
+            self.latched[k] = bool(p.latched)
 
     def state(self, rows: Sequence[int]) -> StepState:
         """The :class:`StepState` of the worlds ``rows`` now."""
@@ -235,6 +295,7 @@ class MuJoCoWorlds:
         view.n_worlds = m
         view.models, view.datas = self.models[:m], self.datas[:m]
         view.q_grasp, view.latched = self.q_grasp[:m], self.latched[:m]
+        view._params = self._params[:m]
         return view
 
     def close(self) -> None:

@@ -8,7 +8,7 @@ from typing import Any
 from torchdoor.backends.pybullet.batch import WorldBatch
 from torchdoor.backends.pybullet.feasibility import check_mechanism
 from torchdoor.backends.pybullet.world import World
-from torchdoor.backends.workers import BatchedSimulator
+from torchdoor.backends.workers import BatchedSimulator, pybullet_worlds
 from torchdoor.robots import RobotSpec
 from torchdoor.rollout.protocol import SimSetup
 from torchdoor.tasks.schema import TaskSpec
@@ -19,6 +19,7 @@ class PyBulletBackend:
     it loads) in ``n_workers`` processes."""
 
     name = "pybullet"
+    factory = staticmethod(pybullet_worlds)  # K worlds of a setup, pickled into worker processes
 
     def simulator(self, setup: SimSetup, n_worlds: int, n_workers: int) -> BatchedSimulator:
         return BatchedSimulator(setup, n_worlds, n_workers=n_workers)
