@@ -1,8 +1,8 @@
 """The one thing pyproject.toml cannot say: torchdoor's step plugin, a C++ extension
-(``torchdoor.backends.pybullet._stepplugin``), compiled where a compiler is found (``optional``: without one
-the install goes on and the inner loop runs in Python). PyBullet loads it with ``loadPlugin``;
-its C API headers come from PyBullet 3.2.7's source distribution (zlib licence), vendored in
-``torchdoor/backends/pybullet/plugin/include``."""
+(``torchdoor.backends.pybullet._stepplugin``), compiled where a compiler is found
+(``optional``: without one the install goes on and the inner loop runs in Python). PyBullet
+loads it with ``loadPlugin``; its C API headers come from PyBullet 3.2.7's source distribution
+(zlib licence), vendored in ``torchdoor/backends/pybullet/plugin/include``."""
 
 from setuptools import Extension, setup
 

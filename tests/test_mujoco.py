@@ -3,6 +3,7 @@ export, and learning end to end (``--backend mujoco``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -17,6 +18,7 @@ mujoco = pytest.importorskip("mujoco", reason="the MuJoCo backend needs: pip ins
 from torchdoor.backends import get  # noqa: E402
 from torchdoor.backends.mujoco.scene import build_spec  # noqa: E402
 from torchdoor.backends.mujoco.world import MuJoCoWorlds  # noqa: E402
+from torchdoor.interface import PhysicsSettings  # noqa: E402
 from torchdoor.robots import load_robot  # noqa: E402
 from torchdoor.rollout.episode import run_rollouts  # noqa: E402
 from torchdoor.rollout.protocol import SimSetup  # noqa: E402
@@ -25,6 +27,10 @@ from torchdoor.training.algorithm import Learner  # noqa: E402
 from torchdoor.training.settings import load_config  # noqa: E402
 
 CFG = load_config()
+
+
+def _physics(mode: str) -> PhysicsSettings:
+    return dataclasses.replace(CFG.physics, inner_loop=mode)
 
 
 def _setup(task: str, robot: str = "lwr4") -> SimSetup:
@@ -55,6 +61,29 @@ def test_the_arm_holds_itself_under_gravity_compensation() -> None:
         d.ctrl[:] = 0.0
         mujoco.mj_step(m, d)
     assert np.abs(d.qpos[w.ix.arm_q] - q0).max() < 1e-6
+
+
+@pytest.mark.parametrize("robot", ["lwr4", "iiwa", "panda"])
+@pytest.mark.parametrize("mode", ["plugin", "python"])
+def test_mujocos_kinematics_are_pytorch_kinematics(robot: str, mode: str) -> None:
+    """The tool poses and Jacobians the worlds read from MuJoCo (the outer step's, in place of
+    pytorch-kinematics) are pytorch-kinematics' on the robot file's URDF, at 8 configurations
+    inside the limits (position 1e-5 m, orientation and Jacobian 1e-5), in C and in Python."""
+    setup = _setup("door", robot)
+    worlds = MuJoCoWorlds(setup.task, setup.robot, _physics(mode), 0.002, 8)
+    rng = np.random.default_rng(0)
+    lo, hi = worlds.limits.lower, worlds.limits.upper
+    q = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(8, len(lo)))
+    for k in range(8):
+        worlds.datas[k].qpos[worlds.ix.arm_q] = q[k]
+        worlds._readout(k)
+    pos, quat, J = worlds.tool_kinematics()
+    ref_pos, ref_quat, ref_J = setup.robot.kinematics().forward_and_jacobian(
+        torch.tensor(q, dtype=torch.float32)
+    )
+    assert (pos - ref_pos).abs().max() < 1e-5
+    assert (quat - ref_quat).abs().max() < 1e-5  # the same sign convention too
+    assert (J - ref_J).abs().max() < 1e-5
 
 
 def test_the_grasp_starts_closed_and_the_latch_holds() -> None:

@@ -2,7 +2,8 @@
 
 :func:`run_rollouts` is what a worker runs for one learning cycle: reset the K worlds, then,
 every outer step of ``outer_dt``: tool poses and Jacobians of all K arms at once
-(pytorch-kinematics), the :class:`~torchdoor.rollout.agent.Agent`'s wrench, and one
+(pytorch-kinematics, or the engine's own where the worlds offer ``tool_kinematics``), the
+:class:`~torchdoor.rollout.agent.Agent`'s wrench, and one
 :class:`~torchdoor.rollout.outer_step.OuterStep` of the worlds still running; the
 :class:`~torchdoor.rollout.recorder.Recorder` keeps the signals at the learning rate.
 """
@@ -73,7 +74,8 @@ def run_rollouts(
 
     Args:
         worlds: K worlds of one task (any backend's :class:`~torchdoor.rollout.protocol.Worlds`).
-        kin: batched kinematics of the worlds' arm (float32, ``RobotSpec.kinematics``).
+        kin: batched kinematics of the worlds' arm (float32, ``RobotSpec.kinematics``); not
+            used where the worlds offer ``tool_kinematics()`` (their engine's own).
         plan: the learner's plan for these K worlds.
         rollout, controller, policy: configuration.
         on_outer_step: called as ``f(step, t)`` after every outer step (e.g. to grab frames).
@@ -86,11 +88,17 @@ def run_rollouts(
     opl = rollout.outer_per_learn
     rec = Recorder(K, rollout.n_learn, opl, rollout.episode_length)
     applied: torch.Tensor | None = None
+    # a world that reads its tools' poses and Jacobians from its own engine saves the FK pass
+    engine_kinematics = getattr(worlds, "tool_kinematics", None)
     # no autograd bookkeeping in the loop: inference mode makes every small torch op cheaper
     with torch.inference_mode():
         for step in range(rollout.n_learn * opl):
             t = step * rollout.outer_dt
-            pos, quat_wxyz, J = kin.forward_and_jacobian(torch.as_tensor(q, dtype=torch.float32))
+            if engine_kinematics is not None:
+                pos, quat_wxyz, J = engine_kinematics()
+            else:
+                q_t = torch.as_tensor(q, dtype=torch.float32)
+                pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
             obs = outer.observe(pos, quat_wxyz, applied)
             wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
             applied = wrench

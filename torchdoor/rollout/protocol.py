@@ -91,6 +91,13 @@ class Worlds(Protocol):
         n_worlds: K. task: the mechanism. robot: the arm's robot file.
         limits: the arm's :class:`ArmLimits`.
         q_grasp: the grasp configuration of each world (K, n) rad, the null-space posture target.
+
+    Optional: a world whose engine computes the tools' poses and Jacobians anyway may offer
+    ``tool_kinematics() -> (pos (K, 3) m, quat (K, 4) wxyz, J (K, 6, n))``, float32 torch
+    tensors in the base frame at the state of the last reset or step (as
+    :meth:`torchdoor.kinematics.ArmKinematics.forward_and_jacobian` returns them);
+    :func:`~torchdoor.rollout.episode.run_rollouts` then skips its own forward kinematics
+    (MuJoCo's worlds do).
     """
 
     n_worlds: int

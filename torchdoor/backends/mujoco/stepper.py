@@ -57,7 +57,30 @@ class WorldParams(ctypes.Structure):
         ("play", ctypes.c_double),
         ("lower", ctypes.c_double),
         ("upper", ctypes.c_double),
+        ("tool", ctypes.c_int),
+        ("grip_body", ctypes.c_int),
+        ("weld", ctypes.c_int),
+        ("grip", ctypes.c_double * 3),
     ]
+
+
+def readout_layout(n: int) -> dict[str, slice]:
+    """Where each quantity sits in one world's readout row (``torchdoor_mj_readout`` of
+    ``stepper.c``) for an arm of ``n`` joints: ``q`` (n) rad, ``qd`` (n) rad/s, ``tool`` (3) m,
+    ``quat`` (4) wxyz, ``jacobian`` (6 n, rows linear then angular) base frame, ``grip`` (3) m,
+    ``wrench`` (6) N, N m, ``opening``, ``handle`` (1 each)."""
+    sizes = [("q", n), ("qd", n), ("tool", 3), ("quat", 4), ("jacobian", 6 * n), ("grip", 3),
+             ("wrench", 6), ("opening", 1), ("handle", 1)]  # fmt: skip
+    out, start = {}, 0
+    for name, size in sizes:
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+def readout_size(n: int) -> int:
+    """Doubles in one world's readout row for an arm of ``n`` joints."""
+    return readout_layout(n)["handle"].stop
 
 
 class StepperError(RuntimeError):
@@ -114,14 +137,19 @@ def load(mode: str = "auto") -> ctypes.CDLL | None:
             _say_once(f"{exc}: the MuJoCo inner loop runs in Python (slower, the same roll-outs)")
             _lib[mode] = None
             return None
-        lib.torchdoor_mj_steps.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
-                                           ctypes.POINTER(WorldParams), ctypes.c_void_p,
-                                           ctypes.c_void_p, ctypes.c_int]  # fmt: skip
-        lib.torchdoor_mj_steps.restype = ctypes.c_int
+        ptr = ctypes.c_void_p
+        lib.torchdoor_mj_step_worlds.argtypes = [ptr, ptr, ptr, ptr, ctypes.c_int, ptr, ptr,
+                                                 ptr, ptr, ctypes.c_int, ptr]  # fmt: skip
+        lib.torchdoor_mj_step_worlds.restype = ctypes.c_int
+        lib.torchdoor_mj_readout.argtypes = [ptr, ptr, ctypes.POINTER(WorldParams), ptr]
+        lib.torchdoor_mj_readout.restype = ctypes.c_int
+        lib.torchdoor_mj_readout_size.argtypes = [ctypes.c_int]
         if lib.torchdoor_mj_world_size() != ctypes.sizeof(WorldParams):
             raise StepperError("stepper.c's TdWorld and stepper.py's WorldParams disagree")
+        if any(lib.torchdoor_mj_readout_size(n) != readout_size(n) for n in (6, 7)):
+            raise StepperError("stepper.c's readout and stepper.py's readout_layout disagree")
         _lib[mode] = lib
     return _lib[mode]
 
 
-__all__ = ["MAX_JOINTS", "StepperError", "WorldParams", "load"]
+__all__ = ["MAX_JOINTS", "StepperError", "WorldParams", "load", "readout_layout", "readout_size"]

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import torch
 
 from torchdoor.backends.mujoco import stepper
 from torchdoor.backends.mujoco.scene import SceneNames, build_spec
@@ -128,13 +129,20 @@ class MuJoCoWorlds:
         ]
         self.latched = np.ones(n_worlds, dtype=bool)
         self.latch_enabled = True
+        n = len(self.ix.arm_q)
+        self._layout = stepper.readout_layout(n)
+        self._rows = np.zeros((n_worlds, stepper.readout_size(n)))  # each world's readout
         # the inner loop in C where it builds (physics.inner_loop), in Python otherwise
         self._lib = stepper.load(physics.inner_loop)
-        self._params = [self._world_params() for _ in range(n_worlds)]
+        self._params = (stepper.WorldParams * n_worlds)()
+        for k in range(n_worlds):
+            self._fill_params(self._params[k])
+        self._model_ptrs = (ctypes.c_void_p * n_worlds)(*(m._address for m in self.models))
+        self._data_ptrs = (ctypes.c_void_p * n_worlds)(*(d._address for d in self.datas))
 
-    def _world_params(self) -> stepper.WorldParams:
+    def _fill_params(self, p: stepper.WorldParams) -> None:
         """One world's indices and rules for the compiled inner loop."""
-        ix, task, p = self.ix, self.task, stepper.WorldParams()
+        ix, task = self.ix, self.task
         n = len(ix.arm_q)
         p.n = n
         p.qadr[:n], p.vadr[:n], p.act[:n] = (
@@ -156,7 +164,8 @@ class MuJoCoWorlds:
         p.latch_enabled, p.latched = int(self.latch_enabled), 1
         p.threshold, p.relatch_below, p.play = latch.threshold, latch.relatch_below, latch.play
         p.lower, p.upper = spec.lower, spec.upper
-        return p
+        p.tool, p.grip_body, p.weld = ix.tool, ix.grip, ix.weld
+        p.grip[:3] = self._grip.tolist()
 
     # ------------------------------------------------------------------ latch
     def _set_latch(self, k: int, latched: bool, opening: float = 0.0) -> None:
@@ -198,9 +207,9 @@ class MuJoCoWorlds:
             m.eq_data[ix.weld, :11] = weld_data(d, ix, self._grip)
             d.eq_active[ix.weld] = 1
             mujoco.mj_forward(m, d)
-        q = np.stack([d.qpos[ix.arm_q] for d in self.datas])
-        qd = np.stack([d.qvel[ix.arm_v] for d in self.datas])
-        return q, qd
+            self._readout(k)
+        L = self._layout
+        return self._rows[:, L["q"]].copy(), self._rows[:, L["qd"]].copy()
 
     def step(
         self,
@@ -233,6 +242,8 @@ class MuJoCoWorlds:
                 d.ctrl[ix.actuators] = tau[i]
                 self._mechanism_rules(k)
                 mujoco.mj_step(m, d)
+        for k in run:
+            self._readout(k)
         return self.state(run)
 
     def _step_in_c(
@@ -243,38 +254,87 @@ class MuJoCoWorlds:
         n_steps: int,
         guard: tuple[np.ndarray, np.ndarray] | None,
     ) -> None:
-        """:meth:`step` with the compiled loop: one call per world for all ``n_steps``."""
-        n = len(self.ix.arm_q)
+        """:meth:`step` with the compiled loop: one call for all worlds and ``n_steps``, the
+        readouts included."""
+        index = np.asarray(run, dtype=np.intc)
         bias = np.ascontiguousarray(bias, dtype=np.float64)
         gain = np.ascontiguousarray(gain, dtype=np.float64)
-        steps = self._lib.torchdoor_mj_steps  # type: ignore[union-attr]
-        for i, k in enumerate(run):
-            p = self._params[k]
-            p.guard_on = int(guard is not None)
-            if guard is not None:
-                p.onset[:n], p.gdamp[:n] = guard[0].tolist(), guard[1].tolist()
-            code = steps(self.models[k]._address, self.datas[k]._address, ctypes.byref(p),
-                         bias[i].ctypes.data, gain[i].ctypes.data, n_steps)  # fmt: skip
+        onset = gdamp = None
+        if guard is not None:
+            onset = np.ascontiguousarray(guard[0], dtype=np.float64)
+            gdamp = np.ascontiguousarray(guard[1], dtype=np.float64)
+        code = self._lib.torchdoor_mj_step_worlds(  # type: ignore[union-attr]
+            self._model_ptrs,
+            self._data_ptrs,
+            self._params,
+            index.ctypes.data,
+            len(run),
+            bias.ctypes.data,
+            gain.ctypes.data,
+            None if onset is None else onset.ctypes.data,
+            None if gdamp is None else gdamp.ctypes.data,
+            n_steps,
+            self._rows.ctypes.data,
+        )
+        if code != 0:
+            raise stepper.StepperError(f"the compiled inner loop refused world {run[-1 - code]}")
+        for k in run:
+            self.latched[k] = bool(self._params[k].latched)
+
+    def _readout(self, k: int) -> None:
+        """World ``k``'s readout row now (``torchdoor_mj_readout`` of ``stepper.c``, in C where
+        it built, else the same numbers in Python)."""
+        m, d, ix, row = self.models[k], self.datas[k], self.ix, self._rows[k]
+        if self._lib is not None:
+            code = self._lib.torchdoor_mj_readout(m._address, d._address,
+                                                  ctypes.byref(self._params[k]),
+                                                  row.ctypes.data)  # fmt: skip
             if code != 0:
-                raise stepper.StepperError(f"the compiled inner loop refused world {k}")
-            self.latched[k] = bool(p.latched)
+                raise stepper.StepperError(f"the compiled readout refused world {k}")
+            return
+        L = self._layout
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacBody(m, d, jacp, jacr, ix.tool)
+        rotated = np.zeros(3)
+        mujoco.mju_mulMatVec3(rotated, d.xmat[ix.grip], self._grip)
+        row[L["q"]], row[L["qd"]] = d.qpos[ix.arm_q], d.qvel[ix.arm_v]
+        row[L["tool"]], row[L["quat"]] = d.xpos[ix.tool], d.xquat[ix.tool]
+        row[L["jacobian"]] = np.concatenate([jacp[:, ix.arm_v], jacr[:, ix.arm_v]]).ravel()
+        row[L["grip"]] = d.xpos[ix.grip] + rotated
+        row[L["wrench"]] = self._grip_wrench(k)
+        row[L["opening"]], row[L["handle"]] = d.qpos[ix.opening_q], d.qpos[ix.handle_q]
 
     def state(self, rows: Sequence[int]) -> StepState:
-        """The :class:`StepState` of the worlds ``rows`` now."""
-        ix = self.ix
-        ds = [self.datas[k] for k in rows]
-        tool = np.stack([d.xpos[ix.tool] for d in ds])
-        grip = np.stack([d.xpos[ix.grip] + d.xmat[ix.grip].reshape(3, 3) @ self._grip for d in ds])
+        """The :class:`StepState` of the worlds ``rows`` at their last step or reset."""
+        r, L = self._rows[list(rows)], self._layout
+        tool = r[:, L["tool"]]
         return StepState(
-            q=np.stack([d.qpos[ix.arm_q] for d in ds]),
-            qd=np.stack([d.qvel[ix.arm_v] for d in ds]),
+            q=r[:, L["q"]],
+            qd=r[:, L["qd"]],
             tool=tool,
-            grasp_error=np.linalg.norm(tool - grip, axis=1),
-            grip_wrench=np.stack([self._grip_wrench(k) for k in rows]),
-            opening=np.array([d.qpos[ix.opening_q] for d in ds]),
-            handle=np.array([d.qpos[ix.handle_q] for d in ds]),
+            grasp_error=np.linalg.norm(tool - r[:, L["grip"]], axis=1),
+            grip_wrench=r[:, L["wrench"]],
+            opening=r[:, L["opening"].start],
+            handle=r[:, L["handle"].start],
             latched=self.latched[list(rows)].copy(),
         )
+
+    def tool_kinematics(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The K tool poses and Jacobians at the worlds' current configurations, from MuJoCo's
+        own kinematics (the readout after each step), float32 as the outer loop takes them:
+        position (K, 3) m, orientation (K, 4) wxyz (its largest component positive, as
+        pytorch-kinematics' ``matrix_to_quaternion`` picks the sign), Jacobian (K, 6, n) rows
+        ``[linear; angular]``, base frame (the arm's base is MuJoCo's world origin)."""
+        r, L, n = self._rows[: self.n_worlds], self._layout, len(self.ix.arm_q)
+        quat = r[:, L["quat"]].copy()
+        big = np.take_along_axis(quat, np.abs(quat).argmax(1)[:, None], 1)
+        quat *= np.where(big < 0, -1.0, 1.0)
+        jac = r[:, L["jacobian"]].reshape(-1, 6, n)
+        as32 = torch.float32
+        return (torch.tensor(r[:, L["tool"]], dtype=as32), torch.tensor(quat, dtype=as32),
+                torch.tensor(jac, dtype=as32))  # fmt: skip
 
     def _grip_wrench(self, k: int) -> np.ndarray:
         """The weld's force and torque on the grip body (6,) N, N m, world frame: what the arm
@@ -295,7 +355,7 @@ class MuJoCoWorlds:
         view.n_worlds = m
         view.models, view.datas = self.models[:m], self.datas[:m]
         view.q_grasp, view.latched = self.q_grasp[:m], self.latched[:m]
-        view._params = self._params[:m]
+        view._rows = self._rows[:m]  # a view: the steps of either fill it
         return view
 
     def close(self) -> None:
