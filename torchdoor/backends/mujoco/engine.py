@@ -7,7 +7,6 @@ from __future__ import annotations
 from typing import Any
 
 from torchdoor.backends.mujoco.world import MuJoCoWorlds, grasp_and_limits
-from torchdoor.config import ConfigError
 from torchdoor.robots import RobotSpec
 from torchdoor.rollout.protocol import SimSetup
 from torchdoor.tasks.schema import TaskSpec
@@ -36,10 +35,9 @@ class MuJoCoBackend:
         grasp_and_limits(setup.task, setup.robot, setup.physics, setup.rollout.dt)
 
     def check_mechanism(self, task: TaskSpec, robot: RobotSpec | None, **kwargs: Any) -> Any:
-        raise ConfigError(
-            "the mechanism checks run on PyBullet only in this release: use --backend pybullet",
-            source="--backend mujoco",
-        )
+        from torchdoor.backends.mujoco.probe import check_mechanism
+
+        return check_mechanism(task, robot, **kwargs)
 
 
 __all__ = ["MuJoCoBackend", "make_worlds"]

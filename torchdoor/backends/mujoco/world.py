@@ -24,6 +24,7 @@ import copy
 import ctypes
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -36,16 +37,17 @@ from torchdoor.robots import RobotSpec
 from torchdoor.rollout.protocol import ArmLimits, StepState
 from torchdoor.tasks.schema import TaskSpec
 
-_GRASPS: dict[tuple, tuple[np.ndarray, ArmLimits]] = {}
+_GRASPS: dict[tuple, tuple[np.ndarray, ArmLimits, Any]] = {}
 
 
-def grasp_and_limits(
+def grasp_search(
     task: TaskSpec, robot: RobotSpec, physics: PhysicsSettings, dt: float
-) -> tuple[np.ndarray, ArmLimits]:
-    """The grasp configuration (n,) rad and the arm's :class:`ArmLimits`, as PyBullet's worlds
-    have them (its grasp search, its reading of the URDF and the robot file); once per process
-    and task. Raises :class:`~torchdoor.backends.pybullet.world.GraspError` where the arm cannot
-    reach the handle."""
+) -> tuple[np.ndarray, ArmLimits, Any]:
+    """The grasp configuration (n,) rad, the arm's :class:`ArmLimits` and the grasp search's
+    margin (:class:`~torchdoor.backends.pybullet.grasp.GraspMargin`, or None), as PyBullet's
+    worlds have them (its grasp search, its reading of the URDF and the robot file); once per
+    process and task. Raises :class:`~torchdoor.backends.pybullet.world.GraspError` where the
+    arm cannot reach the handle."""
     key = (task, robot, physics, dt)
     if key not in _GRASPS:
         from torchdoor.backends.pybullet.world import World
@@ -54,11 +56,20 @@ def grasp_and_limits(
         try:
             r = w.robot
             limits = ArmLimits(r.lower, r.upper, r.velocity_limits, r.torque_limits)
-            _GRASPS[key] = (np.asarray(w.q_grasp, dtype=float).copy(), limits)
+            _GRASPS[key] = (np.asarray(w.q_grasp, dtype=float).copy(), limits, w.grasp_quality)
         finally:
             w.close()
-    q, limits = _GRASPS[key]
-    return q.copy(), limits
+    q, limits, quality = _GRASPS[key]
+    return q.copy(), limits, quality
+
+
+def grasp_and_limits(
+    task: TaskSpec, robot: RobotSpec, physics: PhysicsSettings, dt: float
+) -> tuple[np.ndarray, ArmLimits]:
+    """The grasp configuration (n,) rad and the arm's :class:`ArmLimits` of
+    :func:`grasp_search`."""
+    q, limits, _ = grasp_search(task, robot, physics, dt)
+    return q, limits
 
 
 def weld_data(d: mujoco.MjData, ix: _Indices, grip: np.ndarray) -> np.ndarray:
@@ -84,7 +95,7 @@ class _Indices:
         self.arm_v = np.array([int(model.jnt_dofadr[j.id]) for j in arm])
         self.actuators = np.array([model.actuator(a).id for a in names.actuators])
         o, h = model.joint(names.opening_joint), model.joint(names.handle_joint)
-        self.opening_joint = o.id
+        self.opening_joint, self.handle_joint = o.id, h.id
         self.opening_q, self.handle_q = int(model.jnt_qposadr[o.id]), int(model.jnt_qposadr[h.id])
         self.opening_v, self.handle_v = int(model.jnt_dofadr[o.id]), int(model.jnt_dofadr[h.id])
         self.tool = model.body(names.tool_body).id
@@ -192,15 +203,30 @@ class MuJoCoWorlds:
         elif handle < latch.threshold and opening < latch.relatch_below:
             self._set_latch(k, True, opening)
 
+    def set_latch_enabled(self, enabled: bool) -> None:
+        """Whether the latch works (from the next reset: ``False`` leaves every mechanism
+        free, as the checks' ``controller_opens_free`` wants it)."""
+        self.latch_enabled = enabled
+        for p in self._params:
+            p.latch_enabled = int(enabled)
+
+    def readout(self, k: int) -> dict[str, np.ndarray]:
+        """World ``k``'s readout at its last step or reset, by name (views into the row:
+        ``q``, ``qd``, ``tool``, ``quat``, ``jacobian`` (6 n), ``grip``, ``wrench``, ``opening``,
+        ``handle``; :func:`~torchdoor.backends.mujoco.stepper.readout_layout`)."""
+        row = self._rows[k]
+        return {name: row[sl] for name, sl in self._layout.items()}
+
     # ------------------------------------------------------------------ Worlds
     def reset(self) -> tuple[np.ndarray, np.ndarray]:
-        """Mechanism closed and latched, the arm at the grasp configuration at rest, the grasp
-        welded at the tool's pose relative to the grip there."""
+        """Mechanism closed and latched (free where :meth:`set_latch_enabled` turned the latch
+        off), the arm at the grasp configuration at rest, the grasp welded at the tool's pose
+        relative to the grip there."""
         ix = self.ix
         for k, (m, d) in enumerate(zip(self.models, self.datas, strict=True)):
             mujoco.mj_resetData(m, d)
             d.qpos[ix.arm_q] = self.q_grasp[k]
-            self._set_latch(k, True, 0.0)
+            self._set_latch(k, self.latch_enabled, 0.0)
             m.eq_active0[ix.weld] = 0
             d.eq_active[ix.weld] = 0
             mujoco.mj_forward(m, d)
@@ -402,4 +428,4 @@ def export_scene(
     return path
 
 
-__all__ = ["MuJoCoWorlds", "export_scene", "grasp_and_limits", "weld_data"]
+__all__ = ["MuJoCoWorlds", "export_scene", "grasp_and_limits", "grasp_search", "weld_data"]
