@@ -165,10 +165,38 @@ def test_the_exported_scene_loads_in_plain_mujoco(tmp_path: Path) -> None:
     assert (nq, nu, neq) == (9, 7, 1) and err < 1e-5 and not imported
 
 
-def test_the_mechanism_checks_say_they_are_pybullets() -> None:
-    from torchdoor.apps.check import main
+@pytest.mark.parametrize("robot", ["lwr4", "iiwa", "panda"])
+def test_every_shipped_task_passes_the_checks_on_mujoco(robot: str) -> None:
+    """The mechanism checks in MuJoCo's worlds pass every shipped task on every arm, with
+    times to open within 25 % (+0.1 s) of PyBullet's: the two engines' mechanisms agree."""
+    from torchdoor.backends.mujoco.probe import check_mechanism as on_mujoco
+    from torchdoor.backends.pybullet.feasibility import check_mechanism as on_pybullet
 
-    assert main(["--backend", "mujoco", "--tasks", "door"]) == 2
+    arm = load_robot(robot)
+    for name in builtin_tasks():
+        task = load_task(name)
+        mj, pb = on_mujoco(task, arm), on_pybullet(task, arm)
+        assert mj.passed, f"{name} on the {robot}: " + "; ".join(map(str, mj.failures))
+        assert mj.checked == pb.checked
+        for key in ("forced_time_to_open", "controller_time_to_open"):
+            assert abs(mj.figures[key] - pb.figures[key]) <= 0.25 * pb.figures[key] + 0.1, key
+
+
+def test_a_mechanism_that_fails_on_pybullet_fails_on_mujoco_by_the_same_check() -> None:
+    """A latch that the handle's weakest push frees (threshold 0.01) and a handle out of reach
+    fail the same checks in both engines; ``torchdoor.check --backend mujoco`` says so."""
+    from torchdoor.apps.check import main
+    from torchdoor.backends.mujoco.probe import check_mechanism as on_mujoco
+    from torchdoor.backends.pybullet.feasibility import check_mechanism as on_pybullet
+
+    door = load_task("door")
+    weak = dataclasses.replace(door, name="weak", latch=dataclasses.replace(door.latch,
+                               threshold=0.01))  # fmt: skip
+    far = dataclasses.replace(door, name="far", position=(3.0, 0.0, 0.45))
+    for task in (weak, far):
+        mj, pb = on_mujoco(task, stop_at_first=True), on_pybullet(task, stop_at_first=True)
+        assert not mj.passed and mj.failures[0].check == pb.failures[0].check
+    assert main(["--backend", "mujoco", "--tasks", "door"]) == 0
 
 
 @pytest.mark.slow
@@ -183,3 +211,23 @@ def test_learning_on_mujoco_end_to_end(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["success_rate"] == 1.0
     assert "backend: mujoco" in (tmp_path / "run" / "config.yaml").read_text()
+
+
+def test_a_mujoco_trial_is_its_own_trial(tmp_path: Path) -> None:
+    """``report --backend mujoco``: the trials run in MuJoCo (their run folders say so), are
+    named by the engine (never mistaken for PyBullet's trials of the same task and seed), and
+    the table says which engine made it; PyBullet's trial names are unchanged."""
+    from torchdoor.apps.report import main
+    from torchdoor.apps.trials import plan_trials
+
+    pb, mj = (
+        plan_trials(["door"], [0], [], [], 2, 2, backend=b)[0] for b in ("pybullet", "mujoco")
+    )
+    assert pb.trial_id.startswith("door-s0-") and mj.trial_id.startswith("door-mujoco-s0-")
+    assert (pb.trial_id[-8:] != mj.trial_id[-8:]) and pb.backend == ""
+    args = ["--backend", "mujoco", "--tasks", "door", "--experiments", "2", "--rollouts", "2",
+            "--workers", "0", "--no-progress", "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    assert "in mujoco" in (tmp_path / "paper_table.md").read_text()
+    config = (tmp_path / "trials" / mj.trial_id / "config.yaml").read_text()
+    assert "backend: mujoco" in config

@@ -3,13 +3,14 @@
     python -m torchdoor.check --robot iiwa                       # every shipped task
     python -m torchdoor.check --robot my_arm.yaml --tasks configs/tasks/variants
     python -m torchdoor.check --tasks my_cabinet.yaml            # a task file of one's own
+    python -m torchdoor.check --backend mujoco                   # the same checks in MuJoCo
 
 One row per task: the checks it passed or the ones it failed (by name, with what went wrong) and
 the figures the checks measured (the grasp's margin, the times to open under a forced handle and
 under the controller alone, the spring's return time). The checks are
-:func:`torchdoor.backends.pybullet.feasibility.check_mechanism`'s, the ones the tests and the
-mechanism generator apply. Exit code 0 when every task passes, 1 when one fails, 2 for a bad
-argument or file.
+:mod:`torchdoor.rollout.mechanism_checks`, the ones the tests and the mechanism generator
+apply, run in the chosen backend's world (``--backend``). Exit code 0 when every task passes,
+1 when one fails, 2 for a bad argument or file.
 """
 
 from __future__ import annotations

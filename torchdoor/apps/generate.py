@@ -2,9 +2,10 @@
 space, each kept only if it passes every mechanism check for the arm.
 
     python -m torchdoor.generate --count 100 --seed 0 --out generated/s0
-    python -m torchdoor.generate --count 20 --seed 3 --kinds drawer flap_top --robot iiwa
-    --out DIR python -m torchdoor.report --tasks generated/s0 --experiments 10 --out
-    reports/generated-s0
+    python -m torchdoor.generate --count 20 --seed 3 --kinds drawer flap_top --robot iiwa \
+        --out DIR
+    python -m torchdoor.generate --count 100 --seed 0 --backend mujoco --out generated/mj-s0
+    python -m torchdoor.report --tasks generated/s0 --experiments 10 --out reports/generated-s0
 
 Writes one task file per kept mechanism (``DIR/genNNNN_<kind>_<handle>.yaml``, its
 ``description`` naming the combination), ``DIR/index.csv`` (file, kind, opening joint, handle
@@ -18,11 +19,13 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
+from torchdoor.backends import BACKENDS, get
 from torchdoor.config import ConfigError
 from torchdoor.robots import load_robot
 from torchdoor.tasks.combinations import KINDS, generate, task_yaml
@@ -76,6 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--robot", default=None, help="the arm the checks use (default lwr4)")
     p.add_argument(
+        "--backend",
+        default="pybullet",
+        choices=sorted(BACKENDS),
+        help="the engine the mechanism checks run in (default pybullet)",
+    )
+    p.add_argument(
         "--max-samples",
         type=int,
         default=None,
@@ -86,6 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.count < 1:
             raise ConfigError("must be >= 1", source="--count")
         robot = load_robot(args.robot)
+        get(args.backend)  # an engine that is not installed fails here, at once
         args.out.mkdir(parents=True, exist_ok=True)
     except (ConfigError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -100,9 +110,8 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
 
-    got = generate(
-        args.count, first_failure, args.seed, args.kinds, robot, args.max_samples, progress
-    )
+    check = functools.partial(first_failure, backend=args.backend)
+    got = generate(args.count, check, args.seed, args.kinds, robot, args.max_samples, progress)
     seconds = time.monotonic() - t0
     rows = []
     for sample, report in got.accepted:

@@ -47,6 +47,7 @@ from matplotlib.ticker import MaxNLocator
 
 from torchdoor.apps import monitor
 from torchdoor.apps.trials import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
+from torchdoor.backends import BACKENDS
 from torchdoor.config import ConfigError
 from torchdoor.robots import DEFAULT_ROBOT
 from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
@@ -204,6 +205,12 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="the arms (configs/robots names or YAML files; default lwr4)",
     )
+    p.add_argument(
+        "--backend",
+        default="pybullet",
+        choices=sorted(BACKENDS),
+        help="the engine every trial learns in (default pybullet)",
+    )
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", type=Path, default=Path("reports"))
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
@@ -232,6 +239,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.rollouts,
                 None if args.config == DEFAULT_CONFIG else args.config,
                 robot=robot,
+                backend=args.backend,
             )
         ]
         config = trials[0].load_config()
@@ -261,8 +269,9 @@ def main(argv: list[str] | None = None) -> int:
     arms = "; ".join(
         f"{a.name}: {a.description}" for a in dict.fromkeys(t.load_robot() for t in trials)
     )
+    engine = "" if args.backend == "pybullet" else f", in {args.backend}"
     text = (
-        f"Protocol ({arms}): "
+        f"Protocol ({arms}{engine}): "
         f"{args.experiments} experiments x {args.rollouts} roll-outs per task and "
         f"seed, seeds {args.seeds}, {args.workers} worker processes, greedy evaluation after "
         f"every {config.learner.greedy_every} roll-out(s); one set of learner settings "

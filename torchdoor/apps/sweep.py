@@ -9,6 +9,8 @@ uses (its simulation worker processes, ``--workers``, at least one), so a 2-core
 right number at once and a cluster packs its nodes.
 
 * ``--tasks``: built-in names, task YAML paths, or folders of YAML files.
+* ``--backend``: the engine of every trial (``pybullet``, ``mujoco``; a trial of another
+  engine than PyBullet is named by it and never mistaken for PyBullet's);
 * ``--robot``: the arm of every trial (a name of ``configs/robots`` or a robot YAML; default
   the LWR4).
 * ``--grid key=v1,v2,...`` (repeatable): the cartesian product of every grid key's values; any
@@ -56,6 +58,7 @@ from torchdoor.apps.trials import (
     plan_trials,
     write_csv,
 )
+from torchdoor.backends import BACKENDS
 from torchdoor.config import ConfigError
 
 
@@ -71,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2")
     p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
+    p.add_argument(
+        "--backend",
+        default="pybullet",
+        choices=sorted(BACKENDS),
+        help="the engine every trial learns in (default pybullet)",
+    )
     p.add_argument("-e", "--experiments", type=int, default=20)
     p.add_argument("-r", "--rollouts", type=int, default=20)
     p.add_argument("--workers", type=int, default=1, help="simulation processes per trial")
@@ -132,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
             args.experiments,
             args.rollouts,
             robot=args.robot,
+            backend=args.backend,
         )
         args.out.mkdir(parents=True, exist_ok=True)
         keys = [k for k, _ in grid]

@@ -58,6 +58,7 @@ class Trial:
     robot: str = ""  # robot name or YAML path ("" = the default arm, the LWR4)
     robot_digest: str = ""  # sha1 of the robot file's text (a path), so an edit is a new trial
     settings_digest: str = ""  # settings_digest of load_config() ("": computed when asked)
+    backend: str = ""  # the engine ("" = the default, PyBullet)
 
     @property
     def overrides(self) -> list[str]:
@@ -69,13 +70,17 @@ class Trial:
         learner settings the trial resolves to (the settings file with its overrides and grid
         point: :func:`settings_digest`, so an edit of the shipped ``learn.yaml`` is a new trial
         and an override that restates a default is not) and the protocol (experiments x
-        roll-outs). The default arm adds nothing to the name."""
+        roll-outs). The default arm and the default backend (PyBullet) add nothing to the name;
+        another backend adds its name (``door-mujoco-s0-...``)."""
         settings = self.settings_digest or settings_digest(self.load_config())
         fields: list = [self.task, settings, self.experiments, self.rollouts]
         if self.robot:
             fields += [self.robot, self.robot_digest]
+        if self.backend:
+            fields += ["backend", self.backend]
         key = json.dumps(fields, sort_keys=True)
         arm = f"-{Path(self.robot).stem}" if self.robot else ""
+        arm += f"-{self.backend}" if self.backend else ""
         return f"{self.task_name}{arm}-s{self.seed}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
 
     def load_robot(self):  # -> torchdoor.robots.RobotSpec
@@ -154,14 +159,19 @@ def plan_trials(
     rollouts: int = 20,
     config: str | Path | None = None,
     robot: str | Path | None = None,
+    backend: str = "pybullet",
 ) -> list[Trial]:
     """Every (task, grid point, seed), each checked to load (a bad key fails here, at once).
 
     ``config`` is a learner settings YAML (default: the shipped ``learn.yaml``); ``robot`` the
-    arm of every trial (default: the LWR4)."""
+    arm of every trial (default: the LWR4); ``backend`` the engine of every trial (checked to
+    exist and be installed, now)."""
+    from torchdoor.backends import get
     from torchdoor.robots import load_robot, robot_path
     from torchdoor.tasks.schema import expand_tasks, load_task
 
+    get(backend)  # an unknown or missing engine fails here, at once
+    engine = "" if backend == "pybullet" else backend
     names = [str(t) for t in expand_tasks(tasks)]
     loaded = {t: load_task(t).name for t in names}
     cfg_path = "" if config is None else str(config)
@@ -179,7 +189,7 @@ def plan_trials(
         settings = settings_digest(resolved)
         for task in names:
             for seed in seeds:
-                trials.append(Trial(task, loaded[task], seed, pairs, *proto, settings))
+                trials.append(Trial(task, loaded[task], seed, pairs, *proto, settings, engine))
     return trials
 
 
@@ -215,6 +225,7 @@ def run_trial(trial: Trial, workers: int, out: str, simulator: Any = None) -> di
         simulator=simulator,
         robot=trial.load_robot(),
         resume=resume,
+        backend=trial.backend or "pybullet",
     )
     return {"summary": res.summary, "node": socket.gethostname(), "node_id": _ray_node_id()}
 
@@ -313,14 +324,19 @@ def execute(
 
         bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial")
     if not use_ray:
+        from torchdoor.backends import get
         from torchdoor.backends.workers import SharedSimulator
 
-        # one set of worker processes for the trials run here, switched from task to task
-        shared = SharedSimulator(workers)
+        # one set of worker processes per backend for the trials run here, switched from task
+        # to task
+        shared: dict[str, Any] = {}
         try:
             for t in todo:
+                engine = t.backend or "pybullet"
+                if engine not in shared:
+                    shared[engine] = SharedSimulator(workers, worlds=get(engine).factory)
                 try:
-                    got = run_trial(t, workers, str(out), shared)
+                    got = run_trial(t, workers, str(out), shared[engine])
                     results[t] = TrialResult(
                         t, "done", got["summary"], node=got["node"], node_id=got["node_id"]
                     )
@@ -331,7 +347,8 @@ def execute(
                 if bar is not None:
                     bar.update(1)
         finally:
-            shared.close()
+            for sim in shared.values():
+                sim.close()
             if bar is not None:
                 bar.close()
         return [results[t] for t in trials]
