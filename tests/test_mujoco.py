@@ -231,3 +231,25 @@ def test_a_mujoco_trial_is_its_own_trial(tmp_path: Path) -> None:
     assert "in mujoco" in (tmp_path / "paper_table.md").read_text()
     config = (tmp_path / "trials" / mj.trial_id / "config.yaml").read_text()
     assert "backend: mujoco" in config
+
+
+def test_a_mujoco_run_replays_in_mujoco(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """``replay`` plays a run in the engine it learned in (its config.yaml says which): the
+    greedy roll-out of the run's last evaluation again, rendered by MuJoCo where an OpenGL
+    context exists (EGL here; the roll-out runs without one and says why no GIF came)."""
+    from torchdoor.apps.learn import main as learn
+    from torchdoor.apps.replay import main as replay
+
+    run = tmp_path / "run"
+    assert learn(["--backend", "mujoco", "--experiments", "2", "--rollouts", "3", "--workers",
+                  "0", "--no-progress", "--logdir", str(run)]) == 0  # fmt: skip
+    final = json.loads((run / "summary.json").read_text())["final_greedy_success"][0]
+    capsys.readouterr()
+    gif = tmp_path / "e0.gif"
+    assert replay([str(run), "--gif", str(gif)]) == 0
+    out = capsys.readouterr()
+    assert "in mujoco" in out.out
+    assert ("did not open" not in out.out) == final
+    assert gif.is_file() or "MuJoCo cannot render here" in out.err
+    assert replay([str(run), "--backend", "pybullet", "--gif", str(tmp_path / "pb.gif")]) == 0
+    assert "in pybullet" in capsys.readouterr().out

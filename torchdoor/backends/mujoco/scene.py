@@ -132,6 +132,9 @@ def build_spec(
     robot = robot or load_robot()
     physics = physics or PhysicsSettings()
     spec = mujoco.MjSpec.from_file(str(robot_urdf(robot)))
+    # the URDF import discards visual geoms (its default), which would discard the mechanism's
+    # boxes too (no contacts: they are visual only); the URDF's own visuals are not imported
+    spec.compiler.discardvisual = False
     spec.compiler.fusestatic = False
     spec.compiler.inertiafromgeom = (
         mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
