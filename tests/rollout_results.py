@@ -33,4 +33,5 @@ def synthetic_result(success: torch.Tensor, T: int, wrench: torch.Tensor | None 
         fault=torch.zeros(E, dtype=torch.long),
         max_grasp_error=torch.zeros(E),
         grip_wrench=torch.zeros(E, T, 6) if wrench is None else wrench.clone(),
+        max_mechanism_opening=torch.where(success, 0.3, 0.0),
     )

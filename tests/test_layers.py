@@ -23,7 +23,7 @@ PACKAGE = Path(torchdoor.__file__).parent
 
 BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats"}
 MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "effort",
-                                    "kinematics", "controller")}  # fmt: skip
+                                    "arm_progress", "kinematics", "controller")}  # fmt: skip
 INTERFACE = {"torchdoor.interface", "torchdoor.robots", "torchdoor.backend"}
 COMMAND_MODULES = {f"torchdoor.{m}" for m in ("learn", "replay", "report", "sweep", "check",
                                               "generate", "export", "envs")}  # fmt: skip

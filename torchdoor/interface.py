@@ -104,6 +104,10 @@ class RolloutConfig:
             nearing its limit meets a resistance that grows with the excess instead of a
             velocity fault.
         max_grasp_error: tool-to-grip distance that counts as a torn grasp (m).
+        progress: what measures how far the mechanism opened, for success and the terminal
+            cost: ``mechanism`` — its own joint (a simulator's encoder); ``arm`` — the tool's
+            own path alone (:mod:`torchdoor.arm_progress`: the rotation about a hinge fitted
+            to it, or the distance along it), as on a real door without an encoder.
     """
 
     episode_length: float = 6.0
@@ -114,6 +118,7 @@ class RolloutConfig:
     velocity_factor: float = 1.0
     max_grasp_error: float = 0.03
     speed_guard: float = 0.7
+    progress: Literal["mechanism", "arm"] = "mechanism"
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0")
@@ -139,6 +144,7 @@ class RolloutConfig:
         require(0 <= self.speed_guard <= 1, "speed_guard", "must be in [0, 1]")
         require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
+        require(self.progress in ("mechanism", "arm"), "progress", "must be mechanism or arm")
 
     def speed_guard_for(
         self, velocity_limits: np.ndarray, damping: tuple[float, ...] | np.ndarray
@@ -196,6 +202,9 @@ class RolloutResult:
     fault: Tensor  # (K,) long fault code (FAULT_*)
     max_grasp_error: Tensor  # (K,) m
     grip_wrench: Tensor  # (K, T, 6) mean [F; M] the arm exerted on the mechanism at the grip
+    # (K,) the mechanism's own largest opening (its joint; NaN where none is known), whatever
+    # measured the progress above (``RolloutConfig.progress``)
+    max_mechanism_opening: Tensor
 
     @staticmethod
     def concat(parts: list[RolloutResult]) -> RolloutResult:

@@ -8,7 +8,7 @@
 One row per task: the checks it passed or the ones it failed (by name, with what went wrong) and
 the figures the checks measured (the grasp's margin, the times to open under a forced handle and
 under the controller alone, the spring's return time). The checks are
-:mod:`torchdoor.rollout.mechanism_checks`, the ones the tests and the mechanism generator
+:mod:`torchdoor.rollout.task_checks`, the ones the tests and the mechanism generator
 apply, run in the chosen backend's world (``--backend``). Exit code 0 when every task passes,
 1 when one fails, 2 for a bad argument or file.
 """

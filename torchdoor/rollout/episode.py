@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
+from torchdoor.arm_progress import ArmProgress
 from torchdoor.controller import ControllerConfig, OuterLoop
 from torchdoor.interface import RolloutConfig, RolloutPlan, RolloutResult
 from torchdoor.kinematics import ArmKinematics
@@ -90,15 +91,20 @@ def run_rollouts(
     applied: torch.Tensor | None = None
     # a world that reads its tools' poses and Jacobians from its own engine saves the FK pass
     engine_kinematics = getattr(worlds, "tool_kinematics", None)
+
+    def kinematics() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        if engine_kinematics is not None:
+            return engine_kinematics()
+        return kin.forward_and_jacobian(torch.as_tensor(q, dtype=torch.float32))
+
     # no autograd bookkeeping in the loop: inference mode makes every small torch op cheaper
     with torch.inference_mode():
+        pos, quat_wxyz, J = kinematics()
+        arm = None  # the opening measured from the tool's path (RolloutConfig.progress: arm)
+        if rollout.progress == "arm":
+            arm = ArmProgress(pos, quat_wxyz, worlds.task.opening.type == "revolute")
         for step in range(rollout.n_learn * opl):
             t = step * rollout.outer_dt
-            if engine_kinematics is not None:
-                pos, quat_wxyz, J = engine_kinematics()
-            else:
-                q_t = torch.as_tensor(q, dtype=torch.float32)
-                pos, quat_wxyz, J = kin.forward_and_jacobian(q_t)
             obs = outer.observe(pos, quat_wxyz, applied)
             wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
             applied = wrench
@@ -108,6 +114,9 @@ def run_rollouts(
             )
             out = step_worlds(np.flatnonzero(rec.active), tau_c, n_t)
             q[out.rows] = out.state.q
+            pos, quat_wxyz, J = kinematics()  # after the step: the next step's too
+            if arm is not None:
+                step_worlds.measured(out, arm.update(pos, quat_wxyz).numpy()[out.rows])
             rec.add_outcome(step, t + rollout.outer_dt, out, agent.nu, s_a)
             if on_outer_step is not None:
                 on_outer_step(step, t + rollout.outer_dt)

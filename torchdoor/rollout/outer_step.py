@@ -119,13 +119,16 @@ class StepOutcome:
         rows: the worlds stepped (w,) (indices into the K worlds).
         state: their :class:`StepState` after the step.
         fault: fault codes (w,) (``FAULT_*``). opened: success (w,) bool: no fault and the
-            opening at or past the task's target.
+            measured opening at or past the task's target.
+        progress: the measured opening (w,) rad or m: the mechanism's joint, or what the arm's
+            path says (:meth:`OuterStep.measured`, ``RolloutConfig.progress: arm``).
     """
 
     rows: np.ndarray
     state: StepState
     fault: np.ndarray
     opened: np.ndarray
+    progress: np.ndarray
 
 
 class OuterStep:
@@ -172,10 +175,11 @@ class OuterStep:
         posture = (n_t[rows], self.q_pref[rows], c.null_stiffness, c.null_damping)
         bias, gain = inner_loop_law(tau_c[rows], self.damping, posture)
         state = self.worlds.step(rows, bias, gain, self.rollout.inner_per_outer, self.guard)
+        by_arm = self.rollout.progress == "arm"  # an unknown mechanism state is no fault then
         code = fault_codes(
             state.q,
             state.qd,
-            state.opening,
+            np.zeros(len(rows)) if by_arm else state.opening,
             state.grasp_error,
             self.lower,
             self.upper,
@@ -183,8 +187,15 @@ class OuterStep:
             self.rollout.max_grasp_error,
         )
         with np.errstate(invalid="ignore"):
-            opened = (code == FAULT_NONE) & (state.opening >= self.target)
-        return StepOutcome(rows, state, code, opened)
+            opened = (code == FAULT_NONE) & (state.opening >= self.target) & (not by_arm)
+        return StepOutcome(rows, state, code, opened, state.opening)
+
+    def measured(self, out: StepOutcome, progress: np.ndarray) -> None:
+        """Judge the step ``out`` by the opening measured from the arm's path, ``progress``
+        (w,) rad or m (:class:`torchdoor.arm_progress.ArmProgress`), instead of the
+        mechanism's joint: its success and its recorded opening."""
+        out.progress = np.asarray(progress, dtype=float)
+        out.opened = (out.fault == FAULT_NONE) & (out.progress >= self.target)
 
 
 __all__ = [

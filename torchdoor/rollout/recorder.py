@@ -54,6 +54,8 @@ class Recorder:
         self.success = np.zeros(K, dtype=bool)
         self.t_open = np.full(K, episode_length, dtype=np.float32)
         self.max_open = np.zeros(K, dtype=np.float32)
+        self.max_mechanism = np.zeros(K, dtype=np.float32)  # the mechanism's own joint
+        self.mechanism_known = np.zeros(K, dtype=bool)  # a finite value of it was seen
         self.fault = np.zeros(K, dtype=np.int64)
         self.grasp_err = np.zeros(K, dtype=np.float32)
         self.active = np.ones(K, dtype=bool)
@@ -92,8 +94,10 @@ class Recorder:
         idx, s = out.rows, out.state
         opl = self.opl
         self.grip_acc[idx] += s.grip_wrench
-        opening = s.opening
+        opening = out.progress
         self.max_open[idx] = np.fmax(self.max_open[idx], opening)  # a NaN never replaces a value
+        self.max_mechanism[idx] = np.fmax(self.max_mechanism[idx], s.opening)
+        self.mechanism_known[idx] |= np.isfinite(s.opening)
         self.grasp_err[idx] = np.fmax(self.grasp_err[idx], s.grasp_error)
         code, opened = out.fault, out.opened
         k = step // opl
@@ -141,6 +145,9 @@ class Recorder:
             final_opening=rec["opening"][:, -1],
             fault=torch.from_numpy(self.fault),
             max_grasp_error=torch.from_numpy(self.grasp_err),
+            max_mechanism_opening=torch.from_numpy(
+                np.where(self.mechanism_known, self.max_mechanism, np.float32(np.nan))
+            ),
         )
 
 

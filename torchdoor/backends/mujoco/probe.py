@@ -1,7 +1,7 @@
 """The mechanism checks on MuJoCo: one :class:`~torchdoor.backends.mujoco.world.MuJoCoWorlds`
-world as a :class:`~torchdoor.rollout.mechanism_checks.ProbeWorld`.
+world as a :class:`~torchdoor.rollout.task_checks.ProbeWorld`.
 
-The checks (:mod:`torchdoor.rollout.mechanism_checks`) are the same as on PyBullet; MuJoCo
+The checks (:mod:`torchdoor.rollout.task_checks`) are the same as on PyBullet; MuJoCo
 answers them with its own tool Jacobian (``mj_jacBody`` at the tool body), its joint axes
 (``xaxis``, ``xanchor``), and the world's inner step: the affine law of
 :func:`~torchdoor.rollout.outer_step.inner_loop_law` with the torque ``tau`` and the damping,
@@ -18,9 +18,9 @@ from torchdoor.backends.mujoco.world import MuJoCoWorlds, grasp_search
 from torchdoor.backends.pybullet.world import GraspError
 from torchdoor.interface import PhysicsSettings, RolloutConfig
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.rollout import mechanism_checks as checks
-from torchdoor.rollout.mechanism_checks import MechanismReport, UnreachableError
+from torchdoor.rollout import task_checks as checks
 from torchdoor.rollout.outer_step import inner_loop_law
+from torchdoor.rollout.task_checks import MechanismReport, UnreachableError
 from torchdoor.tasks.schema import TaskSpec
 
 
@@ -113,7 +113,7 @@ def check_mechanism(
     only: list[str] | None = None,
     stop_at_first: bool = False,
 ) -> MechanismReport:
-    """:func:`torchdoor.rollout.mechanism_checks.check_mechanism` on MuJoCo."""
+    """:func:`torchdoor.rollout.task_checks.check_mechanism` on MuJoCo."""
     return checks.check_mechanism(
         task,
         robot or load_robot(),

@@ -1,8 +1,8 @@
 """The mechanism checks on PyBullet: one :class:`~torchdoor.backends.pybullet.world.World` as a
-:class:`~torchdoor.rollout.mechanism_checks.ProbeWorld`.
+:class:`~torchdoor.rollout.task_checks.ProbeWorld`.
 
 The checks themselves (what each one simulates and asks) are
-:mod:`torchdoor.rollout.mechanism_checks`, the same for every backend. Here a PyBullet world
+:mod:`torchdoor.rollout.task_checks`, the same for every backend. Here a PyBullet world
 answers them: the tool Jacobian is PyBullet's (``calculateJacobian`` at the tool link), the inner
 step is :meth:`World.inner_step` (gravity compensation, the torque limits, the latch and the
 springs of the step plugin or the Python loop). ``tests/test_mechanisms.py`` runs them on every
@@ -20,8 +20,8 @@ import pybullet as pb
 
 from torchdoor.backends.pybullet.world import GraspError, World
 from torchdoor.robots import RobotSpec, load_robot
-from torchdoor.rollout import mechanism_checks as checks
-from torchdoor.rollout.mechanism_checks import (
+from torchdoor.rollout import task_checks as checks
+from torchdoor.rollout.task_checks import (
     CHECKS,
     TORQUE_CHECKS,
     CheckFailure,
@@ -33,7 +33,7 @@ from torchdoor.tasks.schema import TaskSpec
 
 
 class PyBulletProbe:
-    """A PyBullet :class:`World` as the checks' :class:`~torchdoor.rollout.mechanism_checks.
+    """A PyBullet :class:`World` as the checks' :class:`~torchdoor.rollout.task_checks.
     ProbeWorld` (the world's own calls, unchanged: the checks' figures are PyBullet's)."""
 
     def __init__(self, world: World) -> None:
@@ -117,7 +117,7 @@ def check_mechanism(
     only: Sequence[str] | None = None,
     stop_at_first: bool = False,
 ) -> MechanismReport:
-    """:func:`torchdoor.rollout.mechanism_checks.check_mechanism` on PyBullet: ``task`` held by
+    """:func:`torchdoor.rollout.task_checks.check_mechanism` on PyBullet: ``task`` held by
     ``robot`` (default: the LWR4), in a fresh world or in ``world`` (reused, not closed)."""
     return checks.check_mechanism(
         task,
@@ -130,7 +130,7 @@ def check_mechanism(
 
 
 def joint_direction(w: World | PyBulletProbe, which: str) -> np.ndarray:
-    """:func:`torchdoor.rollout.mechanism_checks.joint_direction` of a PyBullet world."""
+    """:func:`torchdoor.rollout.task_checks.joint_direction` of a PyBullet world."""
     return checks.joint_direction(probe(w), which)
 
 
@@ -140,12 +140,12 @@ def joint_axis(w: World | PyBulletProbe, which: str) -> tuple[np.ndarray, np.nda
 
 
 def handle_is_turned(w: World | PyBulletProbe) -> bool:
-    """:func:`torchdoor.rollout.mechanism_checks.handle_is_turned` of a PyBullet world."""
+    """:func:`torchdoor.rollout.task_checks.handle_is_turned` of a PyBullet world."""
     return checks.handle_is_turned(probe(w))
 
 
 def handle_wrench(w: World | PyBulletProbe, force: float, torque: float) -> np.ndarray:
-    """:func:`torchdoor.rollout.mechanism_checks.handle_wrench` of a PyBullet world."""
+    """:func:`torchdoor.rollout.task_checks.handle_wrench` of a PyBullet world."""
     return checks.handle_wrench(probe(w), force, torque)
 
 
@@ -157,7 +157,7 @@ def apply_forces(
     damping: np.ndarray,
     until: Callable[[Any], bool] | None = None,
 ) -> Run:
-    """:func:`torchdoor.rollout.mechanism_checks.apply_forces` on a PyBullet world (``force``
+    """:func:`torchdoor.rollout.task_checks.apply_forces` on a PyBullet world (``force``
     and ``until`` receive its probe)."""
     return checks.apply_forces(probe(w), force, duration, stop_at_target, damping, until)
 
