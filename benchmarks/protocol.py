@@ -118,6 +118,15 @@ def run_one(
             [round(float(x), 4) for x in r.greedy["opening"]] if r.greedy is not None else None
             for r in h
         ],
+        # the mechanism's own largest opening (its joint), for the arm-only progress's check
+        "explore_mechanism_opening": [[round(float(x), 4) for x in r.mechanism_opening] for r in h],
+        "greedy_mechanism_opening": [
+            [round(float(x), 4) for x in r.greedy["mechanism_opening"]]
+            if r.greedy is not None
+            else None
+            for r in h
+        ],
+        "target": task.target,
         "explore_faults": int(sum(int((r.fault != 0).sum()) for r in h)),
         # each experiment's final greedy roll-out: peak / RMS force, ... (torchdoor.effort)
         "final_greedy_effort": res.summary["final_greedy_effort"],

@@ -58,6 +58,10 @@ class CycleRecord:
     effort: dict[str, Tensor] | None = None
     """The exploration roll-out's wrench figures (:func:`torchdoor.effort.wrench_figures`,
     (E,) each); the greedy roll-out's are in ``greedy`` under the same names."""
+    mechanism_opening: Tensor | None = None
+    """The mechanism's own largest opening in the exploration roll-out (E,) (its joint, NaN
+    where unknown; the greedy roll-out's is ``greedy["mechanism_opening"]``): what the arm-only
+    progress (``rollout.progress: arm``) is measured against."""
 
 
 class Learner:
@@ -379,6 +383,7 @@ class Learner:
             fault=r.fault.clone(),
             controller_fraction=r.controller.mean(-1),
             effort=self.effort(r),
+            mechanism_opening=r.max_mechanism_opening.clone(),
         )
         self.rollout_index += 1
         self.history.append(rec)
@@ -417,6 +422,7 @@ class Learner:
                 "opening": g.final_opening,
                 "time_to_open": g.time_to_open,
                 "fault": g.fault,
+                "mechanism_opening": g.max_mechanism_opening,
                 **self.effort(g),
             }
         return rec
