@@ -98,7 +98,10 @@ class ArmProgress:
             u = torch.nn.functional.normalize(across, dim=-1)
             radius = step / across.norm(dim=-1).clamp_min(1e-12)
             hinge = (radius >= self.min_radius) & (radius <= self.max_radius)
-            w = torch.where(hinge, step, torch.zeros_like(step))
+            # a step that turned the grip about its own motion too (a handle still turning
+            # as the panel starts) is a blur of two axes: it counts by its share across
+            purity = (across.norm(dim=-1) / rotvec.norm(dim=-1).clamp_min(1e-12)) ** 2
+            w = torch.where(hinge, step * purity, torch.zeros_like(step))
             self.evidence = self.evidence + w
             self.moment = self.moment + w[:, None, None] * u[:, :, None] * u[:, None, :]
             a = _principal_axis(self.moment)
