@@ -71,6 +71,7 @@ rollout:
   outer_dt: 0.05        # paper: outer loop 0.05 s
   learn_dt: 0.1         # paper: learning signals at 0.1 s
   speed_guard: 0.7      # the inner loop damps joints above 0.7 of their velocity limit (0 = the paper)
+  progress: mechanism   # what judges an opening: the mechanism's joint, or arm (the tool's own path, as on a real door)
 costs:
   speed_weight: 10.0    # paper: c_i = 10 |v_d - |p_dot||
   fail_weight: 10.0     # paper: 10 (phi_d - phi), here per fraction of the target

@@ -55,9 +55,9 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
-import pybullet as pb
 import torch
 
+from torchdoor.backends.pybullet import pb
 from torchdoor.backends.pybullet.batch import WorldBatch
 from torchdoor.backends.pybullet.world import World
 from torchdoor.costs import CostConfig

@@ -263,6 +263,12 @@ def main(argv: list[str] | None = None) -> int:
                     "or choose another --logdir",
                     source=logdir,
                 )
+            if logdir.is_dir() and any(logdir.iterdir()) and not (logdir / "config.yaml").is_file():
+                raise ConfigError(
+                    "is not empty and is no torchdoor run (no config.yaml): choose a new or "
+                    "empty --logdir",
+                    source=logdir,
+                )
         result = run(
             task,
             config,

@@ -27,10 +27,10 @@ if not os.environ.get("DISPLAY"):
     # it): without a display, off-screen EGL, unless the user chose one
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import pybullet as pb
 import torch
 import yaml
 
+from torchdoor.backends.pybullet import pb
 from torchdoor.backends.pybullet.batch import WorldBatch
 from torchdoor.backends.pybullet.world import World
 from torchdoor.config import ConfigError, from_mapping

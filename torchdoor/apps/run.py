@@ -13,7 +13,10 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import os
 import signal
+import socket
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -165,6 +168,66 @@ def _writable_folder(path: Path) -> None:
             f"cannot write the run folder here ({exc.strerror or type(exc).__name__})",
             source=path,
         ) from None
+
+
+LOCK_FILE = ".torchdoor.lock"
+"""The file in a run folder that names the process writing it (``pid host``)."""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: alive
+        return True
+    return True
+
+
+@contextlib.contextmanager
+def hold_run_folder(path: Path) -> Iterator[None]:
+    """Hold the run folder ``path`` for this process while the block runs: ``LOCK_FILE`` with
+    this process's pid and host, removed at the end. A folder another live process holds is
+    refused (:class:`ConfigError` naming it: two writers would mix their checkpoints and
+    events); the lock of a process that is gone is taken over, said once on stderr. A lock from
+    another host cannot be checked and is refused, with the file to remove if that run is
+    gone."""
+    lock = path / LOCK_FILE
+    me = f"{os.getpid()} {socket.gethostname()}"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid_text, _, host = lock.read_text().strip().partition(" ")
+                pid = int(pid_text)
+            except (OSError, ValueError):
+                pid, host = -1, ""
+            if host and host != socket.gethostname():
+                raise ConfigError(
+                    f"is held by process {pid} on {host}: wait for that run, or remove "
+                    f"{lock} if it is gone",
+                    source=path,
+                ) from None
+            if pid > 0 and pid != os.getpid() and _alive(pid):
+                raise ConfigError(
+                    f"is held by process {pid}, a run still writing it: wait for it to end, "
+                    "or choose another --logdir",
+                    source=path,
+                ) from None
+            print(f"{path}: taking over the lock of process {pid}, which is gone", file=sys.stderr)
+            with contextlib.suppress(FileNotFoundError):
+                lock.unlink()
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(me + "\n")
+        break
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            if lock.read_text().strip() == me:
+                lock.unlink()
 
 
 class _InterruptedError(Exception):
@@ -369,6 +432,27 @@ def run(
     robot = robot or load_robot()
     engine = get_backend(backend)  # an unknown name fails before any file is written
     _writable_folder(logdir)
+    with hold_run_folder(logdir):
+        return _run_held(task, config, experiments, workers, seed, logdir, resume, progress,
+                         tensorboard, simulator, robot, engine, backend)  # fmt: skip
+
+
+def _run_held(
+    task: TaskSpec,
+    config: Config,
+    experiments: int,
+    workers: int,
+    seed: int,
+    logdir: Path,
+    resume: bool,
+    progress: bool,
+    tensorboard: bool,
+    simulator: Any,
+    robot: RobotSpec,
+    engine: Any,
+    backend: str,
+) -> RunResult:
+    """:func:`run` in a run folder this process holds."""
     learner, elapsed_before = _start_learner(
         task, config, experiments, seed, logdir / "checkpoint.pt", resume
     )
