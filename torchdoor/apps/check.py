@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import textwrap
 
 from torchdoor.backends import BACKENDS, get
 from torchdoor.config import ConfigError
@@ -77,6 +78,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{robot.name}: {robot.description}\n")
     print(markdown_table(["task", "passed", "result", *(f[1] for f in FIGURES)], rows))
     print(f"\n{len(tasks) - failed} of {len(tasks)} tasks pass every check")
+    legend = (
+        "grasp σ: the smallest singular value of the tool Jacobian (6 x n; m/rad for the "
+        "linear rows, 1 for the angular ones) met along the opening from the grasp (the grasp "
+        "search wants >= 0.08); limit margin: the smallest distance of a joint to its limit "
+        "along it (rad); forced open: seconds until 8 N on the handle and 6 N along the "
+        "opening reach the target; controller open: seconds until the Niemeyer-Slotine "
+        "controller alone opens the free mechanism; spring return: seconds until the handle's "
+        "spring brings it back below 10 % of its latch threshold. – : not measured."
+    )
+    print("\n" + textwrap.fill(legend, width=100))
     return 1 if failed else 0
 
 

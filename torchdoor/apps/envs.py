@@ -39,13 +39,16 @@ total cost PI² minimises (up to the sampling of the intermediate cost, 50 ms in
 :data:`torchdoor.interface.FAULT_NAMES`), ``time``, and at the end ``time_to_open``
 and ``episode_cost``.
 
-Registered ids (:func:`register_envs`, called on import when gymnasium is installed):
-``torchdoor/Door-v0``, ``torchdoor/SlidingDoor-v0``, ``torchdoor/CabinetDoor-v0``,
-``torchdoor/Drawer-v0``, ``torchdoor/Flap-v0``, each with ``max_episode_steps`` = one episode
-(120 steps of 50 ms). Gymnasium ≥ 1.0 has no plugin entry points; its ``module:id`` form imports
-this module on demand, so no import is needed first:
-``gymnasium.make("torchdoor.envs:torchdoor/Door-v0")``. :func:`make_env` builds one for any
-task YAML.
+Registered ids (:func:`register_envs`, called when this module is imported, gymnasium
+installed): one per shipped task, ``torchdoor/Door-v0``, ``torchdoor/SlidingDoor-v0``,
+``torchdoor/CabinetDoor-v0``, ``torchdoor/Drawer-v0``, ``torchdoor/Flap-v0``,
+``torchdoor/KnobDoor-v0``, ``torchdoor/DrawerKnob-v0``, each with ``max_episode_steps`` = one
+episode (120 steps of 50 ms); ``gymnasium.make(id, robot="iiwa")`` plays it on another arm (a
+``configs/robots`` name or a robot YAML). Gymnasium ≥ 1.0 loads no plugin entry points, so a bare
+``gymnasium.make("torchdoor/Door-v0")`` finds nothing until this module is imported: either
+``import torchdoor.envs`` first, or name the module in the id,
+``gymnasium.make("torchdoor.envs:torchdoor/Door-v0")``, which imports it on demand.
+:func:`make_env` builds one for any task YAML.
 """
 
 from __future__ import annotations
@@ -83,6 +86,8 @@ ENV_IDS: dict[str, str] = {
     "cabinet_door": "torchdoor/CabinetDoor-v0",
     "drawer": "torchdoor/Drawer-v0",
     "flap": "torchdoor/Flap-v0",
+    "knob_door": "torchdoor/KnobDoor-v0",
+    "drawer_knob": "torchdoor/DrawerKnob-v0",
 }
 
 

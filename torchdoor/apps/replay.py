@@ -231,7 +231,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--experiment", type=int, default=0)
     p.add_argument("--gui", action="store_true", help="open the PyBullet GUI (needs a display)")
     p.add_argument(
-        "--gif", type=Path, default=None, help="write an animated GIF (default: RUN/replay.gif)"
+        "--gif",
+        type=Path,
+        default=None,
+        help="write an animated GIF (default: RUN/replay_<robot>_e<experiment>.gif)",
     )
     p.add_argument("--fps", type=int, default=10)
     p.add_argument(
@@ -244,13 +247,13 @@ def main(argv: list[str] | None = None) -> int:
         help="the engine to play it in (default: the one the run learned in)",
     )
     args = p.parse_args(argv)
-    gif = args.gif
-    if gif is None and not args.gui:
-        gif = (
-            args.run if args.run.is_dir() else args.run.parent
-        ) / f"replay_e{args.experiment}.gif"
     try:
-        robot = None if args.robot is None else load_robot(args.robot)
+        _, task, _, learned_on = load_policy(args.run)
+        robot = learned_on if args.robot is None else load_robot(args.robot)
+        gif = args.gif
+        if gif is None and not args.gui:  # named by the arm: another arm's replay never
+            folder = args.run if args.run.is_dir() else args.run.parent  # overwrites the run's
+            gif = folder / f"replay_{robot.name}_e{args.experiment}.gif"
         backend = args.backend or run_backend(args.run)
         result, n = replay(
             args.run, args.experiment, args.gui, gif, args.fps, robot=robot, backend=backend
@@ -261,9 +264,12 @@ def main(argv: list[str] | None = None) -> int:
     opened = bool(result.success[0])
     t = float(result.time_to_open[0])
     measure = float(result.final_opening[0])
+    unit = "rad" if task.opening.type == "revolute" else "m"
     print(
-        f"experiment {args.experiment}: {'opened' if opened else 'did not open'}"
-        f" (opening {measure:.3f}, {t:.2f} s) in {backend}"
+        f"experiment {args.experiment} of {task.name} on the {robot.name}, in {backend}: "
+        f"{'opened' if opened else 'did not open'} ({measure:.3f} {unit} of the target "
+        f"{task.target:g} {unit}"
+        + (f", in {t:.2f} s)" if opened else ")")
         + (f"; {n} frames -> {gif}" if gif and n else "")
     )
     return 0 if math.isfinite(measure) else 1
