@@ -190,14 +190,19 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m torchdoor.report", description=__doc__.split("\n")[0]
     )
-    p.add_argument("--experiments", type=int, default=20)
-    p.add_argument("--rollouts", type=int, default=20)
+    p.add_argument("--experiments", type=int, default=20, help="experiments per task and seed [20]")
+    p.add_argument("--rollouts", type=int, default=20, help="roll-outs per experiment [20]")
     p.add_argument("--workers", type=int, default=2, help="simulation processes per trial")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds [0]")
     p.add_argument(
         "--tasks", nargs="+", default=None, help="task names, YAML files or folders (default: all)"
     )
-    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=DEFAULT_CONFIG,
+        help="the learner's settings file (default: the shipped learn.yaml)",
+    )
     p.add_argument(
         "--robots",
         "--robot",
@@ -211,10 +216,18 @@ def main(argv: list[str] | None = None) -> int:
         choices=sorted(BACKENDS),
         help="the engine every trial learns in (default pybullet)",
     )
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--out", type=Path, default=Path("reports"))
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a setting for every trial (repeatable), e.g. learner.sigma2=30",
+    )
+    p.add_argument("--out", type=Path, default=Path("reports"),
+                   help="the report's folder: tables, figures, trials/ [reports]")  # fmt: skip
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--page",
         type=Path,
@@ -276,6 +289,9 @@ def main(argv: list[str] | None = None) -> int:
         f"seed, seeds {args.seeds}, {args.workers} worker processes, greedy evaluation after "
         f"every {config.learner.greedy_every} roll-out(s); one set of learner settings "
         f"({args.config.name}{overrides}) for every task.\n\n{markdown(rows, args.rollouts)}\n\n"
+        'Force cells "a / b": the median / 90th percentile over experiments of each '
+        "experiment's final greedy roll-out (peak and RMS force in N, force rate in N/s); "
+        "time: the wall time of the task's trials.\n\n"
         f"Wall time of this invocation: {total / 60:.1f} min.\n"
     )
     (args.out / "paper_table.md").write_text(text)
@@ -288,6 +304,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.page is not None:
         write_page(args.page, text, results, args.out, argv)
     print(text)
+    written = [args.out / n for n in ("paper_table.md", "paper_table.json", "results.csv",
+                                      "results.md", "fig_learned_fraction.png")]  # fmt: skip
+    written += sorted(args.out.glob("fig*_*.png"))
+    names = ", ".join(str(p) for p in dict.fromkeys(written) if p.is_file())
+    print(f"written: {names}; each trial's run folder in {args.out / 'trials'}")
+    if args.page is not None:
+        print(f"page: {args.page}")
     failed = [r for r in results if r.status == "failed"]
     for r in failed:
         print(f"failed: {r.trial.trial_id}: {r.error}", file=sys.stderr)

@@ -68,11 +68,22 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m torchdoor.sweep",
         description="Sweep tasks x seeds x a settings grid on Ray (local or a cluster).",
     )
-    p.add_argument("--tasks", nargs="+", default=["door", "sliding_door", "cabinet_door",
-                                                  "drawer", "flap"])  # fmt: skip
-    p.add_argument("--seeds", type=int, nargs="+", default=[0])
-    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2")
-    p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        default=["door", "sliding_door", "cabinet_door", "drawer", "flap"],
+        help="task names, YAML files or folders (default: the paper's five)",
+    )
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="learner seeds [0]")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="a setting and the values it takes (repeatable: their product)",
+    )
+    p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting every trial shares (repeatable)")  # fmt: skip
     p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     p.add_argument(
         "--backend",
@@ -80,13 +91,18 @@ def build_parser() -> argparse.ArgumentParser:
         choices=sorted(BACKENDS),
         help="the engine every trial learns in (default pybullet)",
     )
-    p.add_argument("-e", "--experiments", type=int, default=20)
-    p.add_argument("-r", "--rollouts", type=int, default=20)
+    p.add_argument("-e", "--experiments", type=int, default=20, help="experiments per trial [20]")
+    p.add_argument("-r", "--rollouts", type=int, default=20, help="roll-outs per experiment [20]")
     p.add_argument("--workers", type=int, default=1, help="simulation processes per trial")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="the sweep's folder: trials/<id>/ run folders, results.csv, results.md",
+    )
     p.add_argument("--address", default=None, help="Ray cluster (auto, ray://...); none: local")
     p.add_argument("--retries", type=int, default=2, help="Ray retries of a dead trial")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--search", type=Path, metavar="SPACE.yaml", help="a Ray Tune settings search")
     p.add_argument("--samples", type=int, default=8, help="settings sampled by --search [8]")
     p.add_argument("--search-seed", type=int, default=0, help="seed of the search's sampler")
@@ -170,7 +186,9 @@ def main(argv: list[str] | None = None) -> int:
     print(table)
     print(
         f"{len(results)} trials ({sum(r.status == 'skipped' for r in results)} from an earlier "
-        f"sweep, {len(failed)} failed) in {time.monotonic() - t0:.0f} s; tables in {args.out}"
+        f"sweep, {len(failed)} failed) in {time.monotonic() - t0:.0f} s\n"
+        f"written: {args.out / 'results.csv'}, {args.out / 'results.md'}, and each trial's run "
+        f"folder in {args.out / 'trials'}"
     )
     for r in failed:
         print(f"failed: {r.trial.trial_id}: {r.error}", file=sys.stderr)
