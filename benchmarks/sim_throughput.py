@@ -13,7 +13,11 @@ For each number of processes P and worlds per process K this measures world-step
     roll-out runs its full length;
 (c) **closed loop, inner loop in PyBullet** (``physics.inner_loop: plugin``): the same roll-outs
     with torchdoor's step plugin running the inner loop (1)-(2), the springs and the latch inside
-    each physics step (``torchdoor/backends/pybullet/stepplugin.py``).
+    each physics step (``torchdoor/backends/pybullet/stepplugin.py``);
+(d) **closed loop, MuJoCo** (where ``mujoco`` is installed): the same roll-outs in K MuJoCo
+    worlds of the task (``--backend mujoco``: the inner loop in C, the tool poses and Jacobians
+    from MuJoCo's own kinematics), the same torch outer step; (d)/(c) is how much faster the
+    closed loop runs on MuJoCo than on PyBullet's fastest path.
 
 Every process is started with ``spawn`` (as the simulator's workers are), calls
 ``torch.set_num_threads(1)``, builds its K worlds, warms up, and waits at a barrier; each process
@@ -89,6 +93,29 @@ def _closed(worlds: list, kin: Any, cfg: Any, plan: Any) -> tuple[int, float, fl
     return steps, t0, t1, short
 
 
+def _mujoco_worlds(task_name: str, k: int, cfg: Any) -> Any:
+    """K MuJoCo worlds of the task, or None without mujoco."""
+    try:
+        from torchdoor.backends.mujoco.world import MuJoCoWorlds
+    except ImportError:
+        return None
+    from torchdoor.robots import load_robot
+    from torchdoor.tasks.schema import load_task
+
+    return MuJoCoWorlds(load_task(task_name), load_robot(), cfg.physics, cfg.rollout.dt, k)
+
+
+def _closed_worlds(worlds: Any, kin: Any, cfg: Any, plan: Any) -> tuple[int, float, float, int]:
+    from torchdoor.rollout.episode import run_rollouts
+
+    rc = cfg.rollout
+    t0 = time.perf_counter()
+    res = run_rollouts(worlds, kin, plan, rc, cfg.controller, cfg.policy)
+    t1 = time.perf_counter()
+    steps = int(res.length.sum()) * rc.outer_per_learn * rc.inner_per_outer
+    return steps, t0, t1, int((res.length < rc.n_learn).sum())
+
+
 def _measure_process(
     rank: int, task_name: str, ks: list[int], seconds: float, barrier: Any, queue: Any
 ) -> None:
@@ -111,7 +138,16 @@ def _measure_process(
         steps_b, b0, b1, short = _closed(worlds, kin, cfg, plan)
         barrier.wait()
         steps_c, c0, c1, short_c = _closed(plugged, kin, cfg_c, plan)
-        queue.put((rank, k, steps_a, a0, a1, steps_b, b0, b1, short, steps_c, c0, c1, short_c))
+        mj = _mujoco_worlds(task_name, k, cfg_c)
+        d = (0, 0.0, 1.0, 0)
+        if mj is not None:
+            _closed_worlds(mj, kin, dataclasses.replace(warm, physics=cfg_c.physics), plan)
+        barrier.wait()
+        if mj is not None:
+            d = _closed_worlds(mj, kin, cfg_c, plan)
+            mj.close()
+        queue.put((rank, k, steps_a, a0, a1, steps_b, b0, b1, short, steps_c, c0, c1, short_c,
+                   *d))  # fmt: skip
         for w in worlds + plugged:
             w.close()
 
@@ -169,8 +205,10 @@ def run_config(task_name: str, procs: int, ks: list[int], seconds: float) -> dic
         tb = max(r[5] for r in rs) - min(r[4] for r in rs)
         sc = sum(r[7] for r in rs)
         tc = max(r[9] for r in rs) - min(r[8] for r in rs)
-        out[k] = {"bare": sa / ta, "closed": sb / tb, "plugin": sc / tc,
-                  "short": sum(r[6] + r[10] for r in rs)}  # fmt: skip
+        sd = sum(r[11] for r in rs)
+        td = max(r[13] for r in rs) - min(r[12] for r in rs)
+        out[k] = {"bare": sa / ta, "closed": sb / tb, "plugin": sc / tc, "mujoco": sd / td,
+                  "short": sum(r[6] + r[10] + r[14] for r in rs)}  # fmt: skip
     return out
 
 
@@ -220,18 +258,23 @@ def main() -> None:
     )
     print(
         "| processes | K | (a) bare | (b) closed loop, Python | (b)/(a) | (c) closed loop, plugin "
-        "| (c)/(a) | (c)/(b) | scaling of (c) |"
+        "| (c)/(a) | (c)/(b) | scaling of (c) | (d) closed loop, MuJoCo | (d)/(c) |"
     )
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for p, res in results.items():
         for k in args.ks:
             r = res[k]
             scale = f"{r['plugin'] / base[k]['plugin']:.2f}x" if base and p != 1 else "-"
             note = f" ({r['short']} ended early)" if r["short"] else ""
+            mj = (
+                f"{r['mujoco']:,.0f} | {r['mujoco'] / r['plugin']:.2f} |"
+                if r["mujoco"]
+                else "- | - |"
+            )
             print(
                 f"| {p} | {k} | {r['bare']:,.0f} | {r['closed']:,.0f}{note} | "
                 f"{r['closed'] / r['bare']:.2f} | {r['plugin']:,.0f} | "
-                f"{r['plugin'] / r['bare']:.2f} | {r['plugin'] / r['closed']:.2f} | {scale} |"
+                f"{r['plugin'] / r['bare']:.2f} | {r['plugin'] / r['closed']:.2f} | {scale} | " + mj
             )
     for p, sc in spin.items():
         print(f"\nCPU check: a pure-Python loop in {p} processes ran {sc:.2f}x one process", end="")
