@@ -44,6 +44,10 @@ KNOWN_MISSES: dict[tuple[str, str], set[str]] = {
     # the iiwa: 6 N at the handle opens the door turned 15 degrees only to 0.09 of 0.45 rad in
     # 6 s (the controller and the learner push up to 40 N; docs/robot_schema.md)
     ("iiwa", "cabinet_door_yaw15"): {"handle_force_opens"},
+    # the FR3 at the Panda's mount: the same low drawer out of reach; the flap hinged at its
+    # bottom turns joint 5 past its FR3 limit (+-2.81 rad, the Panda's +-2.90) as it opens
+    ("fr3", "drawer_press_in"): {"reach"},
+    ("fr3", "flap_bottom_hinge"): {"handle_force_opens", "controller_opens_free"},
 }
 """(robot, variant) -> the checks that arm is known to fail there, and why (measured). The shipped
 tasks have none: every arm passes every check on them."""
