@@ -121,6 +121,26 @@ def test_a_drawer_lifted_then_pulled_reads_its_pull() -> None:
     assert abs(float(got[-1] - pull[-1])) < 1e-3
 
 
+def test_a_tool_turned_without_the_grip_carried_far_is_no_opening() -> None:
+    """The grip carried 2 cm about a hinge 0.7 m away (0.03 rad: inside a latch's play) while
+    the tool turns 0.5 rad more about that hinge's direction in the grasp's give: the rotation
+    alone reads over 0.5 rad; the grip's displacement allows ~0.03 (at the steps' mean radius,
+    which the give's late steps pull below 0.7 m), and the opening reads under 0.06."""
+    T = 40
+    i = torch.arange(T, dtype=torch.float64)
+    theta = 0.03 * i / (T - 1)
+    pos, quat = hinged_path(theta, torch.zeros(T, dtype=torch.float64), [0, 0, 1], [1, 0, 0],
+                            [0.0, 0.0, 0.0])  # fmt: skip
+    give = _axis_quat([0, 0, 1], 0.5 * (i / (T - 1)) ** 4)  # late, at no translation
+    quat = multiply(give, quat)
+    got = arm_progress(pos[None], quat[None], revolute=True)[0]
+    assert float(got[-1]) < 0.06
+    est = ArmProgress(pos[:1], quat[:1], True, chord_slack=1e9)
+    for t in range(1, T):
+        est.update(pos[t : t + 1], quat[t : t + 1])
+    assert float(est.progress[0]) > 0.5  # the rotation alone: what the bound stops
+
+
 def test_worlds_are_measured_independently() -> None:
     """K worlds at once are each what it is alone (the batch changes nothing)."""
     paths = [hinged_path(*reversed(_two_phases(h, o)), [0, 0, 1], [1, 0, 0], [0, 0.08, 0])

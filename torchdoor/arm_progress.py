@@ -19,7 +19,13 @@ lies in ``[min_radius, max_radius]`` (0.15–1.5 m) are hinge evidence, and the 
 principal axis of ``M = sum |dp| u u^T`` over them (``u = delta_perp / |delta_perp|``): the path
 the grip travelled about each axis. Until
 the hinge has ``min_evidence`` of such path (5 mm), the opening reads 0 (a turned handle is not
-an open door). A drawer's or a sliding door's opening is the tool's displacement since the grasp
+an open door). And the grip's displacement across the hinge since the grasp bounds the angle: a
+panel turned by ``theta`` at the steps' mean radius ``R`` moved it ``2 R sin(theta / 2)``, so
+the opening reads at most ``chord_slack`` (1.2) times the angle that displacement allows: a
+rotation of the tool that did not carry the grip so far (a handle turned, the grasp's give, a
+push inside the latch's play) is no opening, whatever a learner's policy makes of it.
+
+A drawer's or a sliding door's opening is the tool's displacement since the grasp
 along the principal direction of its translation increments (``sum dp dp^T``): a handle's own
 travel (a latch pushed up, a lift) is at most its few centimetres early on.
 
@@ -51,6 +57,8 @@ class ArmProgress:
         revolute: the opening turns (progress in rad) or slides (in m).
         min_radius, max_radius: the hinge radii (m) a step may imply to count as hinge evidence.
         min_evidence: the path (m) about the hinge before a hinged opening reads above 0.
+        chord_slack: how far the rotation may read beyond the angle the grip's displacement
+            across the hinge allows (a factor).
     """
 
     def __init__(
@@ -61,9 +69,11 @@ class ArmProgress:
         min_radius: float = 0.15,
         max_radius: float = 1.5,
         min_evidence: float = 0.005,
+        chord_slack: float = 1.2,
     ) -> None:
         self.revolute = revolute
         self.min_radius, self.max_radius, self.min_evidence = min_radius, max_radius, min_evidence
+        self.chord_slack = chord_slack
         self.pos0 = pos0.detach().double().clone()
         self.quat0 = quat0.detach().double().clone()
         self.prev_pos = self.pos0.clone()
@@ -71,6 +81,7 @@ class ArmProgress:
         K = pos0.shape[0]
         self.moment = torch.zeros(K, 3, 3, dtype=torch.float64)
         self.evidence = torch.zeros(K, dtype=torch.float64)
+        self.radius_sum = torch.zeros(K, dtype=torch.float64)  # evidence-weighted radii
         self.progress = torch.zeros(K, dtype=torch.float64)
         self.axis = torch.zeros(K, 3, dtype=torch.float64)
 
@@ -103,13 +114,22 @@ class ArmProgress:
             purity = (across.norm(dim=-1) / rotvec.norm(dim=-1).clamp_min(1e-12)) ** 2
             w = torch.where(hinge, step * purity, torch.zeros_like(step))
             self.evidence = self.evidence + w
+            self.radius_sum = self.radius_sum + w * radius
             self.moment = self.moment + w[:, None, None] * u[:, :, None] * u[:, None, :]
             a = _principal_axis(self.moment)
             rel = multiply(quat, conjugate(self.quat0))
             twist = 2.0 * torch.atan2((rel[:, 1:] * a).sum(-1), rel[:, 0])
             twist = torch.remainder(twist + torch.pi, 2 * torch.pi) - torch.pi
+            # the grip's displacement across the hinge bounds the angle: a panel turned by theta
+            # at radius R moved it 2 R sin(theta / 2); a handle's turn or the grasp's give that
+            # rotates the tool without moving it so far is no opening
+            shift = pos - self.pos0
+            chord = (shift - (shift * a).sum(-1, keepdim=True) * a).norm(dim=-1)
+            radius_mean = self.radius_sum / self.evidence.clamp_min(1e-12)
+            by_chord = 2.0 * torch.asin((chord / (2.0 * radius_mean)).clamp(max=1.0))
             seen = self.evidence >= self.min_evidence
-            self.progress = torch.where(seen, twist.abs(), torch.zeros_like(twist))
+            angle = torch.minimum(twist.abs(), self.chord_slack * by_chord)
+            self.progress = torch.where(seen, angle, torch.zeros_like(twist))
             self.axis = a
         else:
             self.moment = self.moment + dp[:, :, None] * dp[:, None, :]
