@@ -7,7 +7,8 @@ opening (PyBullet's or MuJoCo's joint; the learner never saw it), and prints per
 
 * roll-outs: exploration and greedy roll-outs judged;
 * agree: the share whose success by the arm equals success by the joint (its largest opening
-  at or past the task's target);
+  at or past the task's target); within 10 %: the same with an arm's call at a joint within 10 %
+  of the target counted as agreeing (a measurement from the tool's path, the grasp's give in it);
 * arm early: the arm said open, the joint had not reached the target (how far short, at most);
 * arm late: the joint reached the target, the arm never said open;
 * and, with ``--compare DIR`` (records of the same tasks and seeds with the mechanism's joint
@@ -63,15 +64,18 @@ def main() -> None:
     by_task: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for key, rec in arm.items():
         by_task.setdefault(key[:2], []).append(rec)
-    head = "| task | robot | roll-outs | agree | arm early (max short) | arm late | learned; mean"
+    head = "| task | robot | roll-outs | agree | within 10 % | arm early (max short) | arm late"
+    head += " | learned; mean"
     head += " (arm)" + (" | learned; mean (joint) |" if joint else " |")
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    total = agree_all = 0
+    total = agree_all = close_all = 0
     for (task, robot), recs in sorted(by_task.items()):
         target = recs[0]["target"]
         pairs = [p for r in recs for p in _pairs(r)]
         agree = sum(ok == (j >= target) for ok, j in pairs)
+        close = sum(ok == (j >= target) or (ok and j >= 0.9 * target) for ok, j in pairs)
+        close_all += close
         early = [target - j for ok, j in pairs if ok and j < target]
         late = sum((not ok) and j >= target for ok, j in pairs)
         total += len(pairs)
@@ -79,6 +83,7 @@ def main() -> None:
         n, e, mean = _mean_learned(recs)
         short = max(early, default=0.0)
         row = (f"| {task} | {robot} | {len(pairs)} | {100 * agree / len(pairs):.1f} % | "
+               f"{100 * close / len(pairs):.1f} % | "
                f"{len(early)} ({short:.3f}) | {late} | {n}/{e}; {mean:.2f} |")  # fmt: skip
         if joint:
             keys = [(task, robot, r["seed"]) for r in recs]
@@ -86,7 +91,10 @@ def main() -> None:
             n2, e2, mean2 = _mean_learned(same)
             row += f" {n2}/{e2}; {mean2:.2f} |"
         print(row)
-    print(f"\nevery roll-out: {agree_all}/{total} = {100 * agree_all / max(total, 1):.2f} % agree")
+    print(
+        f"\nevery roll-out: {agree_all}/{total} = {100 * agree_all / max(total, 1):.2f} % agree, "
+        f"{100 * close_all / max(total, 1):.2f} % within 10 % of the target"
+    )
 
 
 if __name__ == "__main__":
