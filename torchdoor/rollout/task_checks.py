@@ -35,8 +35,8 @@ joint, recomputed from the current state. Deterministic (no random numbers).
 
 The checks act on one :class:`ProbeWorld`, which any simulating backend implements on one of
 its worlds (PyBullet: :mod:`torchdoor.backends.pybullet.feasibility`, MuJoCo:
-:mod:`torchdoor.backends.mujoco.probe`); ``check_mechanism(backend=...)`` of each backend runs
-them there.
+:mod:`torchdoor.backends.mujoco.probe`); each backend's ``check_mechanism``
+(``torchdoor.backends.get(name).check_mechanism(task, robot)``) runs them there.
 """
 
 from __future__ import annotations
