@@ -85,15 +85,10 @@ class ArmProgress:
         self.progress = torch.zeros(K, dtype=torch.float64)
         self.axis = torch.zeros(K, 3, dtype=torch.float64)
 
-    def update(self, pos: Tensor, quat: Tensor, rows: Tensor | None = None) -> Tensor:
-        """Add the poses now (K, 3), (K, 4) (only the worlds ``rows`` (w,) change, if given) and
-        return every world's progress (K,) float64: rad or m, never negative."""
+    def update(self, pos: Tensor, quat: Tensor) -> Tensor:
+        """Add the poses now (K, 3), (K, 4) and return every world's progress (K,) float64: rad
+        or m, never negative (a world whose pose did not change adds nothing)."""
         pos, quat = pos.detach().double(), quat.detach().double()
-        if rows is not None:
-            keep = torch.ones(pos.shape[0], dtype=torch.bool)
-            keep[rows] = False
-            pos = torch.where(keep[:, None], self.prev_pos, pos)
-            quat = torch.where(keep[:, None], self.prev_quat, quat)
         dp = pos - self.prev_pos
         if self.revolute:
             dq = multiply(quat, conjugate(self.prev_quat))

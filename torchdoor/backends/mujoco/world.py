@@ -184,8 +184,7 @@ class MuJoCoWorlds:
         upper = max(self.task.latch.play, opening) if latched else spec.upper
         self.models[k].jnt_range[self.ix.opening_joint] = (spec.lower, upper)
         self.latched[k] = latched
-        if hasattr(self, "_params"):
-            self._params[k].latched = int(latched)
+        self._params[k].latched = int(latched)
 
     def _mechanism_rules(self, k: int) -> None:
         """The springs' forces for the coming step and the latch's rule (PyBullet's
