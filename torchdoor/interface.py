@@ -27,12 +27,18 @@ from torch import Tensor
 from torchdoor.config import require
 
 FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
+# a real arm's client-side safety (torchdoor.backends.franka) adds these
+FAULT_WORKSPACE, FAULT_WRENCH, FAULT_REFLEX, FAULT_LATE = 5, 6, 7, 8
 FAULT_NAMES = {
     FAULT_NONE: "none",
     FAULT_NONFINITE: "non-finite state",
     FAULT_VELOCITY: "joint velocity over its limit",
     FAULT_JOINT_LIMIT: "joint limit reached",
     FAULT_GRASP: "grasp slipped",
+    FAULT_WORKSPACE: "tool left the workspace box",
+    FAULT_WRENCH: "tool wrench over its limit",
+    FAULT_REFLEX: "the robot's reflex or a lost connection",
+    FAULT_LATE: "control callback late",
 }
 
 
@@ -251,10 +257,14 @@ class PhysicsSettings:
 __all__ = [
     "FAULT_GRASP",
     "FAULT_JOINT_LIMIT",
+    "FAULT_LATE",
     "FAULT_NAMES",
     "FAULT_NONE",
     "FAULT_NONFINITE",
+    "FAULT_REFLEX",
     "FAULT_VELOCITY",
+    "FAULT_WORKSPACE",
+    "FAULT_WRENCH",
     "PhysicsSettings",
     "RolloutConfig",
     "RolloutPlan",

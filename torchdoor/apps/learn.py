@@ -29,7 +29,7 @@ from torchdoor.backends.workers import WorkerError
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
 from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
 from torchdoor.stats import markdown_table
-from torchdoor.tasks.schema import load_task, task_path
+from torchdoor.tasks.schema import TaskSpec, load_task, task_path
 from torchdoor.training.settings import (
     DEFAULT_CONFIG,
     Config,
@@ -77,6 +77,25 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         choices=sorted(BACKENDS),
         help="the engine the worlds run in (default pybullet; docs/backends.md)",
+    )
+    p.add_argument(
+        "--host",
+        default=None,
+        help="--backend franka: the robot's address (or a twin's: python -m torchdoor.twin)",
+    )
+    p.add_argument(
+        "--grasp",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="--backend franka: the grasp configuration (JSON: robot, q); default the run "
+        "folder's grasp.json, else the configuration the arm holds at the start (saved there)",
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="--backend franka: rehearse the whole run on a simulated twin of the arm and the "
+        "task (franky-sim, a loopback address of its own) into RUN/dry-run, then stop",
     )
     p.add_argument(
         "--experiments", type=int, default=None, help="independent experiments E (default 8)"
@@ -187,6 +206,35 @@ def _run_robot(folder: Path, name: str | None) -> RobotSpec:
     return load_robot(file if file.is_file() else name)
 
 
+def _dry_run(
+    task: TaskSpec,
+    config: Config,
+    experiments: int,
+    seed: int,
+    logdir: Path,
+    robot: RobotSpec,
+    options: dict[str, Any],
+    progress: bool,
+    task_name: str | None,
+) -> int:
+    """The whole franka run rehearsed on a twin of the arm and the task (franky-sim) into
+    ``logdir/dry-run``: what it learned and every fault, then stop."""
+    from torchdoor.backends.franka.twin import Twin, free_loopback
+
+    host = free_loopback()
+    options = {k: v for k, v in options.items() if k != "host"}
+    folder = logdir / "dry-run"
+    print(f"dry run: a twin of the FR3 holding {task.name} on {host}, the run into {folder}")
+    with Twin(task_name or task.name, host):
+        result = run(task, config, experiments, 0, seed, folder, progress=progress, robot=robot,
+                     backend="franka", backend_options={"host": host, **options})  # fmt: skip
+    print(format_table(result.summary))
+    faults = result.summary.get("exploration_faults", 0)
+    print(f"dry run done: {faults} exploration roll-out(s) with a fault; logs in {folder}. "
+          "Run again without --dry-run to drive the arm")  # fmt: skip
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
@@ -216,6 +264,9 @@ def main(argv: list[str] | None = None) -> int:
             experiments, seed = saved["experiments"], saved["seed"]
             workers = _given(args.workers, saved.get("workers"), 2)
             backend = args.backend or saved.get("backend", "pybullet")
+            backend_options = dict(saved.get("backend_options") or {})
+            if args.host is not None:
+                backend_options["host"] = args.host
             if args.robot is not None:
                 raise ConfigError(
                     "a resumed run keeps its robot (robot.yaml in the run folder)",
@@ -231,6 +282,10 @@ def main(argv: list[str] | None = None) -> int:
             overrides = list(args.overrides)
             if args.rollouts is not None:
                 overrides.append(f"learner.rollouts={args.rollouts}")
+            if args.backend == "franka" and not any(
+                o.startswith("rollout.progress=") for o in overrides
+            ):  # a real door has no encoder: the arm measures the progress
+                overrides.append("rollout.progress=arm")
             config = load_config(args.config, overrides)
             run_file = _run_config(args.config)  # --config RUN/config.yaml repeats that run
             saved_task = run_file.get("task")
@@ -247,6 +302,9 @@ def main(argv: list[str] | None = None) -> int:
             experiments = _given(args.experiments, run_file.get("experiments"), 8)
             workers = _given(args.workers, run_file.get("workers"), 2)
             backend = args.backend or run_file.get("backend", "pybullet")
+            backend_options = {}
+            if args.host is not None:
+                backend_options["host"] = args.host
             seed = _given(args.seed, run_file.get("seed"), 0)
             if experiments < 1:
                 raise ConfigError("must be >= 1", source="--experiments")
@@ -269,6 +327,13 @@ def main(argv: list[str] | None = None) -> int:
                     "empty --logdir",
                     source=logdir,
                 )
+        if args.grasp is not None:
+            backend_options["grasp"] = args.grasp
+        if backend != "franka" and (args.host or args.grasp or args.dry_run):
+            raise ConfigError("--host, --grasp and --dry-run are options of --backend franka")
+        if args.dry_run:
+            return _dry_run(task, config, experiments, seed, logdir, robot, backend_options,
+                            not args.no_progress, args.task)  # fmt: skip
         result = run(
             task,
             config,
@@ -280,12 +345,20 @@ def main(argv: list[str] | None = None) -> int:
             progress=not args.no_progress,
             robot=robot,
             backend=backend,
+            backend_options=backend_options,
         )
     except (ConfigError, GraspError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except WorkerError as exc:
         print(f"error: the simulation failed: {exc}", file=sys.stderr)
+        return 1
+    except RuntimeError as exc:  # a real arm: unreachable, died, a reset that failed
+        if type(exc).__name__ not in ("ArmError", "ResetError", "TwinError"):
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        print("the roll-outs so far are kept: continue with --resume "
+              f"{args.resume or logdir}", file=sys.stderr)  # fmt: skip
         return 1
     except KeyboardInterrupt as exc:
         print(f"\n{exc}", file=sys.stderr)

@@ -304,9 +304,10 @@ def _write_run_files(
     seed: int,
     robot: RobotSpec,
     backend: str,
+    backend_options: dict[str, Any] | None = None,
 ) -> None:
     """``config.yaml`` (usable as ``--config``), ``task.yaml`` and ``robot.yaml`` of the run."""
-    run_config = {
+    run_config: dict[str, Any] = {
         "task": str(task.name),
         "robot": robot.name,
         "backend": backend,
@@ -315,6 +316,8 @@ def _write_run_files(
         "seed": seed,
         "config": to_dict(config),
     }
+    if backend_options:  # a real arm's address and grasp file, for --resume
+        run_config["backend_options"] = {k: str(v) for k, v in backend_options.items()}
     (logdir / "config.yaml").write_text(yaml.safe_dump(run_config, sort_keys=False))
     (logdir / "task.yaml").write_text(yaml.safe_dump(to_dict(task), sort_keys=False))
     (logdir / "robot.yaml").write_text(yaml.safe_dump(to_dict(robot), sort_keys=False))
@@ -412,11 +415,14 @@ def run(
     simulator: Any = None,
     robot: RobotSpec | None = None,
     backend: str = "pybullet",
+    backend_options: dict[str, Any] | None = None,
 ) -> RunResult:
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
 
     ``robot``: the arm (a robot file, :func:`torchdoor.robots.load_robot`; default the LWR4).
-    ``backend``: the engine the worlds run in (:func:`torchdoor.backends.get`).
+    ``backend``: the engine the worlds run in (:func:`torchdoor.backends.get`), built with
+    ``backend_options`` (a real arm's ``host`` and ``grasp``; the run folder is added as
+    ``folder`` for the franka backend, which keeps the grasp there).
 
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
@@ -430,11 +436,13 @@ def run(
     if simulator is not None:
         workers = simulator.n_workers
     robot = robot or load_robot()
-    engine = get_backend(backend)  # an unknown name fails before any file is written
+    options = dict(backend_options or {})
+    extra = {"folder": logdir} if backend == "franka" else {}
+    engine = get_backend(backend, **options, **extra)  # an unknown name fails before any file
     _writable_folder(logdir)
     with hold_run_folder(logdir):
         return _run_held(task, config, experiments, workers, seed, logdir, resume, progress,
-                         tensorboard, simulator, robot, engine, backend)  # fmt: skip
+                         tensorboard, simulator, robot, engine, backend, options)  # fmt: skip
 
 
 def _run_held(
@@ -451,12 +459,14 @@ def _run_held(
     robot: RobotSpec,
     engine: Any,
     backend: str,
+    backend_options: dict[str, Any],
 ) -> RunResult:
     """:func:`run` in a run folder this process holds."""
     learner, elapsed_before = _start_learner(
         task, config, experiments, seed, logdir / "checkpoint.pt", resume
     )
-    _write_run_files(logdir, task, config, experiments, workers, seed, robot, backend)
+    _write_run_files(logdir, task, config, experiments, workers, seed, robot, backend,
+                     backend_options)  # fmt: skip
     writer = None
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter

@@ -186,6 +186,8 @@ class OuterStep:
             self.velocity_limit,
             self.rollout.max_grasp_error,
         )
+        if state.fault is not None:  # the world's own first, where it raised one
+            code = np.where(state.fault != FAULT_NONE, state.fault, code)
         with np.errstate(invalid="ignore"):
             opened = (code == FAULT_NONE) & (state.opening >= self.target) & (not by_arm)
         return StepOutcome(rows, state, code, opened, state.opening)

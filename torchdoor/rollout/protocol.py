@@ -71,6 +71,9 @@ class StepState:
         opening, handle: the mechanism's coordinates (w,) rad or m, where the world knows them
             (a simulator); NaN where it does not (a real door has no encoder).
         latched: whether the latch holds (w,) bool (False where unknown).
+        fault: the faults the world itself raised during the step (w,) ``FAULT_*`` codes (a
+            real arm's client-side safety, a reflex, a lost connection), or None where it
+            raises none; the outer step's own tests apply as well.
     """
 
     q: np.ndarray
@@ -81,6 +84,7 @@ class StepState:
     opening: np.ndarray
     handle: np.ndarray
     latched: np.ndarray
+    fault: np.ndarray | None = None
 
 
 class Worlds(Protocol):

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from torchdoor.backends.mujoco import stepper
+from torchdoor.backends.mujoco.rules import MechanismRules
 from torchdoor.backends.mujoco.scene import SceneNames, build_spec
 from torchdoor.interface import PhysicsSettings
 from torchdoor.robots import RobotSpec
@@ -72,18 +73,23 @@ def grasp_and_limits(
     return q, limits
 
 
-def weld_data(d: mujoco.MjData, ix: _Indices, grip: np.ndarray) -> np.ndarray:
-    """The grasp weld's data (11,) for the arm where ``d`` holds it now: anchored at the grip
-    point ``grip`` (3,) m of the grip body (body 2), that point held where it is now in the tool
-    body's frame, the grip body's orientation relative to the tool's (quaternion wxyz), torque
-    scale 1."""
-    p1, p2 = d.xpos[ix.tool], d.xpos[ix.grip]
+def grasp_weld_data(d: mujoco.MjData, tool: int, grip_body: int, grip: np.ndarray) -> np.ndarray:
+    """A grasp weld's data (11,) for an arm where ``d`` holds it now, between the bodies
+    ``tool`` (body 1) and ``grip_body`` (body 2, ids): anchored at the grip point ``grip`` (3,) m
+    of the grip body, that point held where it is now in the tool body's frame, the grip body's
+    orientation relative to the tool's (quaternion wxyz), torque scale 1."""
+    p1, p2 = d.xpos[tool], d.xpos[grip_body]
     rel_q, inv = np.zeros(4), np.zeros(4)
-    mujoco.mju_negQuat(inv, d.xquat[ix.tool])
-    mujoco.mju_mulQuat(rel_q, inv, d.xquat[ix.grip])
-    anchor = p2 + d.xmat[ix.grip].reshape(3, 3) @ grip
-    rel_p = d.xmat[ix.tool].reshape(3, 3).T @ (anchor - p1)
+    mujoco.mju_negQuat(inv, d.xquat[tool])
+    mujoco.mju_mulQuat(rel_q, inv, d.xquat[grip_body])
+    anchor = p2 + d.xmat[grip_body].reshape(3, 3) @ grip
+    rel_p = d.xmat[tool].reshape(3, 3).T @ (anchor - p1)
     return np.concatenate([grip, rel_p, rel_q, [1.0]])
+
+
+def weld_data(d: mujoco.MjData, ix: _Indices, grip: np.ndarray) -> np.ndarray:
+    """:func:`grasp_weld_data` of a scene's tool and grip bodies."""
+    return grasp_weld_data(d, ix.tool, ix.grip, grip)
 
 
 class _Indices:
@@ -130,14 +136,9 @@ class MuJoCoWorlds:
         self.ix = _Indices(model, self.names)
         self.q_grasp = np.tile(q_grasp, (n_worlds, 1))
         self._grip = np.asarray(task.grasp.grip, dtype=float)
-        self._springs = [
-            (adr_q, adr_v, s.spring_stiffness, s.spring_rest)
-            for adr_q, adr_v, s in (
-                (self.ix.opening_q, self.ix.opening_v, task.opening),
-                (self.ix.handle_q, self.ix.handle_v, task.handle),
-            )
-            if s.spring_stiffness > 0
-        ]
+        self._rules = [MechanismRules(m, task, self.ix.opening_joint, self.ix.handle_joint)
+                       for m in self.models]  # fmt: skip
+        self._springs = self._rules[0].springs
         self.latched = np.ones(n_worlds, dtype=bool)
         self.latch_enabled = True
         n = len(self.ix.arm_q)
@@ -180,27 +181,17 @@ class MuJoCoWorlds:
 
     # ------------------------------------------------------------------ latch
     def _set_latch(self, k: int, latched: bool, opening: float = 0.0) -> None:
-        spec = self.task.opening
-        upper = max(self.task.latch.play, opening) if latched else spec.upper
-        self.models[k].jnt_range[self.ix.opening_joint] = (spec.lower, upper)
+        self._rules[k].set_latch(self.models[k], latched, opening)
         self.latched[k] = latched
         self._params[k].latched = int(latched)
 
     def _mechanism_rules(self, k: int) -> None:
         """The springs' forces for the coming step and the latch's rule (PyBullet's
-        ``Mechanism.pre_step``)."""
-        d, ix = self.datas[k], self.ix
-        for adr_q, adr_v, stiffness, rest in self._springs:
-            d.qfrc_applied[adr_v] = -stiffness * (d.qpos[adr_q] - rest)
-        if not self.latch_enabled:
-            return
-        handle, opening = d.qpos[ix.handle_q], d.qpos[ix.opening_q]
-        latch = self.task.latch
-        if self.latched[k]:
-            if handle >= latch.threshold:
-                self._set_latch(k, False)
-        elif handle < latch.threshold and opening < latch.relatch_below:
-            self._set_latch(k, True, opening)
+        ``Mechanism.pre_step``; :class:`~torchdoor.backends.mujoco.rules.MechanismRules`)."""
+        rules = self._rules[k]
+        if rules.apply(self.models[k], self.datas[k], self.latch_enabled):
+            self.latched[k] = rules.latched
+            self._params[k].latched = int(rules.latched)
 
     def set_latch_enabled(self, enabled: bool) -> None:
         """Whether the latch works (from the next reset: ``False`` leaves every mechanism
@@ -305,6 +296,7 @@ class MuJoCoWorlds:
             raise stepper.StepperError(f"the compiled inner loop refused world {run[-1 - code]}")
         for k in run:
             self.latched[k] = bool(self._params[k].latched)
+            self._rules[k].latched = bool(self.latched[k])
 
     def _readout(self, k: int) -> None:
         """World ``k``'s readout row now (``torchdoor_mj_readout`` of ``stepper.c``, in C where
@@ -427,4 +419,11 @@ def export_scene(
     return path
 
 
-__all__ = ["MuJoCoWorlds", "export_scene", "grasp_and_limits", "grasp_search", "weld_data"]
+__all__ = [
+    "MuJoCoWorlds",
+    "export_scene",
+    "grasp_and_limits",
+    "grasp_search",
+    "grasp_weld_data",
+    "weld_data",
+]

@@ -1,0 +1,1 @@
+"""A Franka over libfranka (franky-control), and its twin in franky-sim."""

@@ -1,0 +1,258 @@
+"""The 1 kHz torque callback of a Franka and the client-side safety it enforces.
+
+:class:`TorqueLoop` is what libfranka calls at every 1 ms tick (through franky's
+``SimpleTorqueMotion``): it evaluates the affine inner-loop law the outer step last handed over
+(:class:`~torchdoor.backends.franka.shared.SharedBlock`; the law of
+:func:`torchdoor.rollout.outer_step.inner_loop_law` with the speed guard, gravity excluded: the
+robot adds its own compensation), checks the tick's state against :class:`SafetyLimits` and the
+block's workspace box, and publishes the torque. It never waits: a law being written is skipped for the one it had. A
+breach raises a fault (``FAULT_*``) in the block and turns the loop into a *hold* — pure joint
+damping, the arm brought to rest under gravity compensation — until the outer process clears
+it (a reset). libfranka's own reflexes (its collision thresholds, set from the same limits)
+stay the second line, never the first: franky-sim simulates none.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from torchdoor.backends.franka.shared import RING, SharedBlock
+from torchdoor.interface import (
+    FAULT_JOINT_LIMIT,
+    FAULT_LATE,
+    FAULT_NONE,
+    FAULT_NONFINITE,
+    FAULT_VELOCITY,
+    FAULT_WORKSPACE,
+    FAULT_WRENCH,
+)
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """What the callback enforces at every tick, below the data sheet (numpy (n,) unless
+    stated).
+
+    Attributes:
+        lower, upper: joint positions allowed (rad): the arm's limits less a margin.
+        velocity: joint speeds allowed (rad/s).
+        torque: commanded torques (N m, gravity excluded): every command is clipped to them.
+        max_force: N, max_moment: N m: the largest external wrench libfranka may estimate at
+            the tool (``O_F_ext_hat_K``; franky-sim estimates none).
+        hold_damping: the joint damping of a hold (N m s/rad).
+        budget: s: a callback that runs longer counts as late; ``late_ticks`` late ticks in a
+            row raise ``FAULT_LATE`` (a real arm aborts when a 1 ms tick is missed).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    torque: np.ndarray
+    max_force: float
+    max_moment: float
+    hold_damping: np.ndarray
+    budget: float = 0.0009
+    late_ticks: int = 5
+
+
+def breach(
+    limits: SafetyLimits,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ee: np.ndarray,
+    f_ext: np.ndarray,
+    box: tuple[np.ndarray, np.ndarray],
+) -> tuple[int, int]:
+    """The first limit a tick's state breaks, as ``(FAULT_*, joint or -1)``: a non-finite
+    state, joint position, joint speed, workspace, external wrench (``(FAULT_NONE, -1)`` if
+    none). ``q``, ``dq`` (n,) rad, rad/s; ``ee`` (3,) m, base frame; ``f_ext`` (6,) N, N m;
+    ``box``: the workspace's ``(low, high)`` (3,) m each."""
+    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+        return FAULT_NONFINITE, -1
+    out = (q < limits.lower) | (q > limits.upper)
+    if out.any():
+        return FAULT_JOINT_LIMIT, int(np.argmax(out))
+    fast = np.abs(dq) > limits.velocity
+    if fast.any():
+        return FAULT_VELOCITY, int(np.argmax(fast))
+    if ((ee < box[0]) | (ee > box[1])).any():
+        return FAULT_WORKSPACE, -1
+    f2, m2 = float(f_ext[:3] @ f_ext[:3]), float(f_ext[3:] @ f_ext[3:])
+    if f2 > limits.max_force**2 or m2 > limits.max_moment**2:
+        return FAULT_WRENCH, -1
+    return FAULT_NONE, -1
+
+
+class TorqueLoop:
+    """The callback ``loop(state, dt, rel_t, abs_t, sent)`` of one torque motion.
+
+    A tick costs a few tens of µs of Python (``benchmarks/franka_callback.py``): one pass of
+    combined tests on the state (:func:`breach` is called only where one fails, to name it),
+    one affine product, the guard, the clip.
+
+    Args:
+        block: the shared block (the law in, the state, faults and timings out).
+        limits: the client-side :class:`SafetyLimits`.
+        motion: the franky motion whose ``set_torque`` publishes the torque.
+    """
+
+    def __init__(self, block: SharedBlock, limits: SafetyLimits, motion: Any) -> None:
+        self.block, self.limits, self.motion = block, limits, motion
+        n = block.n
+        self.n = n
+        self.bias = np.zeros(n)
+        self.gain = np.zeros((n, 2 * n))
+        self.gain[np.arange(n), n + np.arange(n)] = -limits.hold_damping  # until a law arrives
+        self.onset = np.full(n, np.inf)
+        self.guard_damping = np.zeros(n)
+        self.seen = -1.0
+        self.x = np.zeros(2 * n)
+        self.last_wall = 0.0
+        self.late_run = 0
+        # the block's views, held (an attribute lookup per tick is cheaper than a dict's)
+        (
+            self.law_seq,
+            self.b_bias,
+            self.b_gain,
+            self.b_onset,
+            self.b_damping,
+            self.guard_on,
+            self.state_seq,
+            self.ticks,
+            self.robot_time,
+            self.q,
+            self.dq,
+            self.tau,
+            self.ee,
+            self.f_ext,
+            self.fault,
+            self.fault_joint,
+            self.hold,
+            self.ws_low,
+            self.ws_high,
+            self.durations,
+            self.ring_pos,
+            self.gap_max,
+            self.late,
+        ) = (
+            getattr(block, k)
+            for k in (
+                "law_seq",
+                "bias",
+                "gain",
+                "onset",
+                "guard_damping",
+                "guard_on",
+                "state_seq",
+                "ticks",
+                "robot_time",
+                "q",
+                "dq",
+                "tau",
+                "ee",
+                "f_ext",
+                "fault",
+                "fault_joint",
+                "hold",
+                "ws_low",
+                "ws_high",
+                "durations",
+                "ring_pos",
+                "gap_max",
+                "late",
+            )
+        )
+        # the joint tests in one comparison: |x - centre| > half-width over [q; dq]
+        self.centre = np.concatenate([(limits.lower + limits.upper) / 2, np.zeros(n)])
+        self.half = np.concatenate([(limits.upper - limits.lower) / 2, limits.velocity])
+        self.wrench2 = np.array([limits.max_force**2, limits.max_moment**2])
+
+    def _refresh_law(self) -> None:
+        """Copy the law if a new complete one is there (never waits: a law being written is
+        picked up at a later tick)."""
+        s1 = self.law_seq[0]
+        if s1 == self.seen or s1 % 2 == 1:
+            return
+        bias, gain = self.b_bias.copy(), self.b_gain.copy()
+        onset = self.b_onset.copy() if self.guard_on[0] == 1.0 else np.full(self.n, np.inf)
+        damping = self.b_damping.copy()
+        if self.law_seq[0] != s1:
+            return
+        self.bias, self.gain, self.onset, self.guard_damping, self.seen = (
+            bias,
+            gain,
+            onset,
+            damping,
+            s1,
+        )
+
+    def torque(
+        self, q: np.ndarray, dq: np.ndarray, ee: np.ndarray, f_ext: np.ndarray
+    ) -> np.ndarray:
+        """The torque (n,) N m of one tick (gravity excluded), faults raised in the block."""
+        n, x = self.n, self.x
+        self._refresh_law()
+        x[:n], x[n:] = q, dq
+        hold = self.hold[0] == 1.0 or self.fault[0] != FAULT_NONE
+        if not hold:
+            f2 = f_ext * f_ext
+            wrench2 = np.array([f2[:3].sum(), f2[3:].sum()])
+            ok = (np.abs(x - self.centre) <= self.half).all()  # NaN compares False
+            ok = ok and (ee >= self.ws_low).all() and (ee <= self.ws_high).all()
+            if not (ok and (wrench2 <= self.wrench2).all()):
+                code, joint = breach(self.limits, q, dq, ee, f_ext, (self.ws_low, self.ws_high))
+                if code != FAULT_NONE:
+                    self.fault_joint[0], self.fault[0], hold = joint, code, True
+        if not hold:
+            tau = self.bias + self.gain @ x
+            excess = np.abs(dq) - self.onset
+            if excess.max() > 0:
+                tau -= self.guard_damping * np.sign(dq) * np.maximum(excess, 0.0)
+            if not np.isfinite(tau).all():
+                self.fault_joint[0], self.fault[0], hold = -1, FAULT_NONFINITE, True
+        if hold:
+            tau = -self.limits.hold_damping * np.nan_to_num(dq)
+        return np.clip(tau, -self.limits.torque, self.limits.torque)
+
+    def __call__(self, state: Any, dt: Any, rel_t: Any, abs_t: Any, sent: Any) -> None:
+        t0 = time.perf_counter()
+        try:
+            q = np.asarray(state.q, dtype=float)
+            dq = np.asarray(state.dq, dtype=float)
+            ee = np.asarray(state.O_T_EE.translation, dtype=float)
+            f_ext = np.asarray(state.O_F_ext_hat_K, dtype=float)
+            tau = self.torque(q, dq, ee, f_ext)
+            self.motion.set_torque(tau)
+            self.state_seq[0] += 1
+            self.ticks[0] += 1
+            self.robot_time[0] += dt.to_sec()
+            self.q[:], self.dq[:], self.tau[:], self.ee[:], self.f_ext[:] = q, dq, tau, ee, f_ext
+            self.state_seq[0] += 1
+        except Exception:  # franky swallows a callback's exception: hold instead
+            self.fault[0] = FAULT_NONFINITE
+            with contextlib.suppress(Exception):
+                self.motion.set_torque(np.zeros(self.n))
+        spent = time.perf_counter() - t0
+        pos = int(self.ring_pos[0])
+        self.durations[pos % RING] = spent * 1e6
+        self.ring_pos[0] = pos + 1
+        if self.last_wall:
+            gap = t0 - self.last_wall
+            if gap > self.gap_max[0]:
+                self.gap_max[0] = gap
+        self.last_wall = t0
+        if spent > self.limits.budget:
+            self.late[0] += 1
+            self.late_run += 1
+            if self.late_run >= self.limits.late_ticks and self.fault[0] == FAULT_NONE:
+                self.fault_joint[0], self.fault[0] = -1, FAULT_LATE
+        else:
+            self.late_run = 0
+
+
+__all__ = ["SafetyLimits", "TorqueLoop", "breach"]
