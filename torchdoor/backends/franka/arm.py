@@ -165,7 +165,7 @@ class FrankaArm:
             )
         try:
             return self._conn.recv()
-        except EOFError:
+        except (EOFError, OSError):
             raise ArmError(f"the arm's process died while {doing} ({self.settings.host})") from None
 
     def command(self, cmd: str, timeout: float = 10.0) -> tuple[str, Any]:

@@ -5,11 +5,11 @@
 (:class:`~torchdoor.backends.franka.shared.SharedBlock`; the law of
 :func:`torchdoor.rollout.outer_step.inner_loop_law` with the speed guard, gravity excluded: the
 robot adds its own compensation), checks the tick's state against :class:`SafetyLimits` and the
-block's workspace box, and publishes the torque. It never waits: a law being written is skipped for the one it had. A
-breach raises a fault (``FAULT_*``) in the block and turns the loop into a *hold* — pure joint
-damping, the arm brought to rest under gravity compensation — until the outer process clears
-it (a reset). libfranka's own reflexes (its collision thresholds, set from the same limits)
-stay the second line, never the first: franky-sim simulates none.
+block's workspace box, and publishes the torque. It never waits: a law being written is skipped
+for the one it had. A breach raises a fault (``FAULT_*``) in the block and turns the loop into
+a *hold* — pure joint damping, the arm brought to rest under gravity compensation — until the
+outer process clears it (a reset). libfranka's own reflexes (its collision thresholds) stay
+the second line, never the first: franky-sim simulates none.
 """
 
 from __future__ import annotations
@@ -138,6 +138,7 @@ class TorqueLoop:
             self.durations,
             self.ring_pos,
             self.gap_max,
+            self.gaps_over,
             self.late,
         ) = (
             getattr(block, k)
@@ -164,6 +165,7 @@ class TorqueLoop:
                 "durations",
                 "ring_pos",
                 "gap_max",
+                "gaps_over",
                 "late",
             )
         )
@@ -245,6 +247,8 @@ class TorqueLoop:
             gap = t0 - self.last_wall
             if gap > self.gap_max[0]:
                 self.gap_max[0] = gap
+            if gap > 0.002:
+                self.gaps_over[0] += 1
         self.last_wall = t0
         if spent > self.limits.budget:
             self.late[0] += 1

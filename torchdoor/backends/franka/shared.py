@@ -16,8 +16,8 @@ One block of float64 fields (:func:`fields`) in a
   ``hold`` (1: the callback damps the arm to rest, whatever the law says), the workspace box
   ``ws_low``, ``ws_high`` (3,) m, base frame (set once the grasp is known; unbounded before);
 * **timing**: the callback's own duration per tick in a ring of :data:`RING` entries
-  (``durations`` (µs), ``ring_pos``), the longest wall gap between ticks (``gap_max`` s) and the
-  ticks whose callback ran past the budget (``late``).
+  (``durations`` (µs), ``ring_pos``), the longest wall gap between ticks (``gap_max`` s), the
+  gaps over 2 ms (``gaps_over``) and the ticks whose callback ran past the budget (``late``).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def fields(n: int) -> dict[str, tuple[int, ...]]:
         "ws_high": (3,),
         "durations": (RING,),
         "ring_pos": (1,),
-        "gap_max": (1,),
+        "gap_max": (1,), "gaps_over": (1,),
         "late": (1,),
         "alive": (1,),
     }

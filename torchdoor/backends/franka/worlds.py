@@ -24,7 +24,7 @@ the run folder for every later roll-out and ``--resume``.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +37,7 @@ from torchdoor.interface import FAULT_NAMES, FAULT_NONE, FAULT_REFLEX
 from torchdoor.rollout.protocol import ArmLimits, SimSetup, StepState
 
 GRASP_FILE = "grasp.json"
+TIMING_FILE = "franka_timing.json"
 
 
 class ResetError(RuntimeError):
@@ -60,6 +61,8 @@ class FrankaOptions:
         max_force, max_moment: the external wrench limit at the tool (N, N m).
         reset_speed: the largest joint speed of a reset (rad/s). reset_settle: s held at the
             grasp after it. reset_tolerance: rad: the largest joint error a reset may leave.
+        callback_budget: s a control callback may take before it counts as late (five late
+            ticks in a row are a fault; a real arm aborts past 1 ms).
         reset_stiffness: joint stiffness of a reset as a fraction of each joint's torque limit
             per rad (N m/rad); its damping ``reset_damping`` times the stiffness (s).
     """
@@ -77,9 +80,9 @@ class FrankaOptions:
     reset_speed: float = 0.4
     reset_settle: float = 0.6
     reset_tolerance: float = 0.03
+    callback_budget: float = 0.0009
     reset_stiffness: float = 2.0
     reset_damping: float = 0.12
-    extra: dict = field(default_factory=dict)
 
 
 def load_grasp(path: Path, robot_name: str, n: int) -> np.ndarray:
@@ -131,6 +134,7 @@ def safety_limits(setup: SimSetup, limits: ArmLimits, options: FrankaOptions) ->
         max_force=options.max_force,
         max_moment=options.max_moment,
         hold_damping=np.maximum(5.0 * damping, 1.0),
+        budget=options.callback_budget,
     )
 
 
@@ -289,12 +293,40 @@ class FrankaWorlds:
             raise ValueError(f"a real arm is one world, asked for {m}")
         return self
 
+    def timing(self) -> dict[str, float]:
+        """The control callback's timing so far (the robot's 1 ms ticks): its duration's
+        median, p99 and maximum (µs), the ticks, the late ones (over the budget), the longest
+        wall gap between two ticks (ms) and the gaps over 2 ms (a stalled sim or a callback that
+        waited: a real arm would have missed a tick)."""
+        b = self.arm.block
+        d = b.callback_durations()
+        if len(d) == 0:
+            return {"ticks": 0}
+        return {
+            "ticks": int(b.ticks[0]),
+            "robot_time_s": round(float(b.robot_time[0]), 3),
+            "callback_p50_us": round(float(np.percentile(d, 50)), 1),
+            "callback_p99_us": round(float(np.percentile(d, 99)), 1),
+            "callback_max_us": round(float(d.max()), 1),
+            "late_ticks": int(b.late[0]),
+            "budget_us": self.safety.budget * 1e6,
+            "longest_gap_ms": round(float(b.gap_max[0]) * 1e3, 2),
+            "gaps_over_2ms": int(b.gaps_over[0]),
+            "kept": len(d),
+        }
+
     def close(self) -> None:
+        """Stop the arm; the callback's :meth:`timing` to ``franka_timing.json`` of the run
+        folder."""
+        if self.options.folder is not None and self.arm.proc.is_alive():
+            path = Path(self.options.folder) / TIMING_FILE
+            path.write_text(json.dumps(self.timing(), indent=2) + "\n")
         self.arm.close()
 
 
 __all__ = [
     "GRASP_FILE",
+    "TIMING_FILE",
     "FrankaOptions",
     "FrankaWorlds",
     "ResetError",
