@@ -42,7 +42,7 @@ def replay_on_twin(run_dir: Path, host: str, twin, experiments: int) -> list[flo
             worlds.reset()
             peak = {"v": -np.inf}
 
-            def watch(step: int, t: float) -> None:
+            def watch(step: int, t: float, peak: dict = peak) -> None:
                 peak["v"] = max(peak["v"], twin.state()["opening"])
 
             with torch.inference_mode():

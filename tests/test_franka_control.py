@@ -207,10 +207,10 @@ def test_the_default_workspace_is_a_box_around_the_grasp() -> None:
 
 def test_the_backend_refuses_what_a_franka_cannot_do() -> None:
     from torchdoor.backends import get
+    from torchdoor.config import to_dict
     from torchdoor.robots import load_robot
     from torchdoor.rollout.protocol import SimSetup
     from torchdoor.tasks.schema import load_task
-    from torchdoor.config import to_dict
     from torchdoor.training.settings import Config, config_from_mapping
 
     data = to_dict(Config())

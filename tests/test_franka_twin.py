@@ -16,16 +16,16 @@ import torch
 pytest.importorskip("franky", reason="pip install '.[franka]'")
 pytest.importorskip("franky_sim", reason="pip install '.[franka]'")
 
-from torchdoor.backends import get  # noqa: E402
-from torchdoor.backends.franka.arm import ArmError  # noqa: E402
-from torchdoor.backends.franka.twin import Twin, free_loopback  # noqa: E402
-from torchdoor.backends.franka.worlds import ResetError  # noqa: E402
-from torchdoor.interface import FAULT_NONE, FAULT_REFLEX  # noqa: E402
-from torchdoor.robots import load_robot  # noqa: E402
-from torchdoor.rollout.outer_step import inner_loop_law  # noqa: E402
-from torchdoor.rollout.protocol import SimSetup  # noqa: E402
-from torchdoor.tasks.schema import load_task  # noqa: E402
-from torchdoor.training.settings import DEFAULT_CONFIG, load_config  # noqa: E402
+from torchdoor.backends import get
+from torchdoor.backends.franka.arm import ArmError
+from torchdoor.backends.franka.twin import Twin, free_loopback
+from torchdoor.backends.franka.worlds import ResetError
+from torchdoor.interface import FAULT_NONE, FAULT_REFLEX
+from torchdoor.robots import load_robot
+from torchdoor.rollout.outer_step import inner_loop_law
+from torchdoor.rollout.protocol import SimSetup
+from torchdoor.tasks.schema import load_task
+from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
 pytestmark = [pytest.mark.franka, pytest.mark.xdist_group("franka")]
 BUDGET = {"callback_budget": 0.005}
