@@ -46,8 +46,15 @@ def replay_on_twin(run_dir: Path, host: str, twin, experiments: int) -> list[flo
                 peak["v"] = max(peak["v"], twin.state()["opening"])
 
             with torch.inference_mode():
-                run_rollouts(worlds, worlds.kin, plan, config.rollout, config.controller,
-                             config.policy, on_outer_step=watch)  # fmt: skip
+                run_rollouts(
+                    worlds,
+                    worlds.kin,
+                    plan,
+                    config.rollout,
+                    config.controller,
+                    config.policy,
+                    on_outer_step=watch,
+                )
             out.append(float(peak["v"]))
         worlds.reset()  # the door closed again for whoever comes next
     finally:
@@ -75,37 +82,55 @@ def main() -> None:
     rows = []
     for name in args.tasks:
         task = load_task(name)
-        config = load_config(DEFAULT_CONFIG, [f"learner.rollouts={args.rollouts}",
-                                              "rollout.progress=arm"])  # fmt: skip
+        config = load_config(
+            DEFAULT_CONFIG, [f"learner.rollouts={args.rollouts}", "rollout.progress=arm"]
+        )
         folder = args.out / f"{name}-s{args.seed}"
         host = free_loopback()
         t0 = time.perf_counter()
         with Twin(name, host) as twin:
-            result = run(task, config, args.experiments, 0, args.seed, folder, progress=False,
-                         robot=robot, backend="franka", backend_options={"host": host})  # fmt: skip
+            result = run(
+                task,
+                config,
+                args.experiments,
+                0,
+                args.seed,
+                folder,
+                progress=False,
+                robot=robot,
+                backend="franka",
+                backend_options={"host": host},
+            )
             wall = time.perf_counter() - t0
             timing = json.loads((folder / "franka_timing.json").read_text())
             replay = replay_on_twin(folder, host, twin, args.experiments)
         s = result.summary
         rows.append((name, s, timing, replay, task.target, wall))
-        print(f"{name}: learned {s['success_rate'] * 100:.0f} %, roll-outs to learn "
-              f"{s['rollouts_to_learn']}, exploration faults {s['exploration_faults']}, replay "
-              f"openings {[round(v, 3) for v in replay]} (target {task.target:g}), "
-              f"{wall:.0f} s", flush=True)  # fmt: skip
+        print(
+            f"{name}: learned {s['success_rate'] * 100:.0f} %, roll-outs to learn "
+            f"{s['rollouts_to_learn']}, exploration faults {s['exploration_faults']}, replay "
+            f"openings {[round(v, 3) for v in replay]} (target {task.target:g}), "
+            f"{wall:.0f} s",
+            flush=True,
+        )
     print()
-    print("| task | learned | roll-outs to learn (mean) | per experiment | exploration faults "
-          "| replay opens (twin's joint) | callback p50 / p99 / max µs | late ticks | gaps > 2 ms "
-          "| wall |")  # fmt: skip
+    print(
+        "| task | learned | roll-outs to learn (mean) | per experiment | exploration faults "
+        "| replay opens (twin's joint) | callback p50 / p99 / max µs | late ticks | gaps > 2 ms "
+        "| wall |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, s, t, replay, target, wall in rows:
         mean = s["mean_rollouts_to_learn"]
         opened = sum(v >= target for v in replay)
-        print(f"| {name} | {s['success_rate'] * 100:.0f} % | "
-              f"{'never' if mean is None else f'{mean:.2f}'} | {s['rollouts_to_learn']} | "
-              f"{s['exploration_faults']} | {opened}/{len(replay)} "
-              f"(max {max(replay):.3f} of {target:g}) | {t['callback_p50_us']:.0f} / "
-              f"{t['callback_p99_us']:.0f} / {t['callback_max_us']:.0f} | {t['late_ticks']} | "
-              f"{t['gaps_over_2ms']} of {t['ticks']} | {wall:.0f} s |")  # fmt: skip
+        print(
+            f"| {name} | {s['success_rate'] * 100:.0f} % | "
+            f"{'never' if mean is None else f'{mean:.2f}'} | {s['rollouts_to_learn']} | "
+            f"{s['exploration_faults']} | {opened}/{len(replay)} "
+            f"(max {max(replay):.3f} of {target:g}) | {t['callback_p50_us']:.0f} / "
+            f"{t['callback_p99_us']:.0f} / {t['callback_max_us']:.0f} | {t['late_ticks']} | "
+            f"{t['gaps_over_2ms']} of {t['ticks']} | {wall:.0f} s |"
+        )
 
 
 if __name__ == "__main__":

@@ -9,9 +9,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from torchdoor.backends.franka.control import SafetyLimits, TorqueLoop, breach
+from torchdoor.backends.franka.callback import SafetyLimits, TorqueLoop, breach
 from torchdoor.backends.franka.shared import RING, SharedBlock
-from torchdoor.backends.franka.worlds import (
+from torchdoor.backends.franka.world import (
     FrankaOptions,
     load_grasp,
     save_grasp,

@@ -19,7 +19,7 @@ pytest.importorskip("franky_sim", reason="pip install '.[franka]'")
 from torchdoor.backends import get
 from torchdoor.backends.franka.arm import ArmError
 from torchdoor.backends.franka.twin import Twin, free_loopback
-from torchdoor.backends.franka.worlds import ResetError
+from torchdoor.backends.franka.world import ResetError
 from torchdoor.interface import FAULT_NONE, FAULT_REFLEX
 from torchdoor.robots import load_robot
 from torchdoor.rollout.outer_step import inner_loop_law
@@ -69,20 +69,28 @@ def test_the_twins_fr3_is_torchdoors_fr3(twin: Twin) -> None:
 
 
 def test_a_push_unlatches_and_the_reset_closes_and_relatches(twin: Twin) -> None:
-    """20 N down on the handle turns it past the latch (the twin's own joint says so); the
-    reset along the recorded path brings the arm back to its grasp and the latch engages."""
+    """The door starts latched (a 20 N pull leaves it shut); 20 N down on the handle turns it
+    past the latch (the twin's own joint says so) and the pull opens it; the reset along the
+    recorded path brings the arm back to its grasp, the door shut and latched again."""
     worlds = get("franka", host=twin.host, **BUDGET).worlds(_setup(), 1)
+    pull = [-20.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # the door opens toward -x of the base
     try:
+        worlds.reset()
+        _push(worlds, pull, 20)
+        assert twin.state()["opening"] <= worlds.task.latch.play + 0.01, twin.state()
         worlds.reset()
         out = _push(worlds, [0.0, 0.0, -20.0, 0.0, 0.0, 0.0], 20)
         assert out.fault[0] == FAULT_NONE
         assert np.isnan(out.opening).all()  # the learner never sees the mechanism
         state = twin.state()
         assert state["handle"] > worlds.task.latch.threshold and state["latched"] == 0.0
+        _push(worlds, [-20.0, 0.0, -20.0, 0.0, 0.0, 0.0], 20)  # handle held down, pulled
+        assert twin.state()["opening"] > 0.2, twin.state()
         q, _ = worlds.reset()
         np.testing.assert_allclose(q[0], worlds.q_grasp[0], atol=0.03)
         state = twin.state()
         assert state["latched"] == 1.0 and abs(state["handle"]) < 0.05, state
+        assert abs(state["opening"]) < 0.01, state
     finally:
         worlds.close()
 

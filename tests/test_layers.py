@@ -25,7 +25,7 @@ BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage",
 MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "effort",
                                     "arm_progress", "kinematics", "controller")}  # fmt: skip
 INTERFACE = {"torchdoor.interface", "torchdoor.robots", "torchdoor.backend"}
-COMMAND_MODULES = {f"torchdoor.{m}" for m in ("learn", "replay", "report", "sweep", "check",
+COMMAND_MODULES = {f"torchdoor.{m}" for m in ("learn", "replay", "report", "sweep", "check", "twin",
                                               "generate", "export", "envs")}  # fmt: skip
 FOLDERS = {  # a folder's modules are of its layer
     "torchdoor.tasks": "interface",

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from torchdoor.backends.franka.control import SafetyLimits, TorqueLoop
+from torchdoor.backends.franka.callback import FrictionCompensation, SafetyLimits, TorqueLoop
 from torchdoor.backends.franka.shared import SharedBlock
 from torchdoor.interface import FAULT_NONE
 
@@ -40,12 +40,13 @@ class ArmSettings:
         max_delta_tau: the torque rate limit per 1 ms tick (N m), libfranka's 1000 N m/s.
         collision_torque: libfranka's joint torque reflex thresholds (n,) N m.
         collision_force: its Cartesian force/torque reflex thresholds (6,) N, N m.
-        friction_coulomb: the joints' Coulomb friction compensated (n,) N m (franky's
-            feedforward ``coulomb * tanh``-like sign of the joint speed over
-            ``friction_epsilon`` rad/s; clamped at the same values). The default is the FR3's
-            as MuJoCo Menagerie identified it (franky-sim's model): a real FR3's joints need
-            about 1 N m to turn, more than the learner's exploration pushes at first.
+        friction_coulomb: the joints' Coulomb friction the callback compensates (n,) N m
+            (:class:`~torchdoor.backends.franka.callback.FrictionCompensation`: along the
+            motion, and at rest along the commanded torque). The default is the FR3's as MuJoCo
+            Menagerie identified it (franky-sim's model): a real FR3's joints need about 1 N m
+            to turn, more than the learner's exploration pushes at first.
         friction_viscous: its viscous friction compensated (n,) N m s/rad.
+        friction_epsilon: the speed (rad/s) over which the compensation turns with the motion.
         connect_timeout: s to wait for the connection.
     """
 
@@ -93,16 +94,13 @@ def arm_main(
             cmd = msg[0]
             try:
                 if cmd == "start":
-                    friction = franky.FrictionCompensationParams(
-                        coulomb=list(settings.friction_coulomb),
-                        viscous=list(settings.friction_viscous),
-                        max_torque=[c + 1e-9 for c in settings.friction_coulomb],
-                        velocity_epsilon=settings.friction_epsilon,
+                    friction = FrictionCompensation(
+                        np.asarray(settings.friction_coulomb, dtype=float),
+                        np.asarray(settings.friction_viscous, dtype=float),
+                        settings.friction_epsilon,
                     )
-                    motion = franky.SimpleTorqueMotion(
-                        max_delta_tau=settings.max_delta_tau, friction=friction
-                    )
-                    motion.register_callback(TorqueLoop(block, limits, motion))
+                    motion = franky.SimpleTorqueMotion(max_delta_tau=settings.max_delta_tau)
+                    motion.register_callback(TorqueLoop(block, limits, motion, friction))
                     robot.move(motion, asynchronous=True, cutoff_frequency=1000.0)
                     conn.send(("ok", None))
                 elif cmd == "poll":

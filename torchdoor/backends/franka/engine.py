@@ -26,12 +26,12 @@ ROBOTS = ("fr3",)
 
 class SequentialSimulator:
     """The learner's simulator on one arm: the rows of a plan one after another, each a
-    roll-out from a reset (:class:`~torchdoor.backends.franka.worlds.FrankaWorlds`)."""
+    roll-out from a reset (:class:`~torchdoor.backends.franka.world.FrankaWorlds`)."""
 
     n_workers = 0
 
     def __init__(self, setup: SimSetup, options: Any) -> None:
-        from torchdoor.backends.franka.worlds import FrankaWorlds
+        from torchdoor.backends.franka.world import FrankaWorlds
 
         self.setup = setup
         self.worlds = FrankaWorlds(setup, options)
@@ -54,7 +54,7 @@ class SequentialSimulator:
 
 
 class FrankaBackend:
-    """A Franka FR3 at ``host`` (:class:`~torchdoor.backends.franka.worlds.FrankaOptions`).
+    """A Franka FR3 at ``host`` (:class:`~torchdoor.backends.franka.world.FrankaOptions`).
 
     Args:
         host: the robot's or the twin's address (required). folder: the run folder (the grasp
@@ -74,7 +74,7 @@ class FrankaBackend:
         self.host, self.folder, self.grasp, self.extra = host, folder, grasp, options
 
     def options(self) -> Any:
-        from torchdoor.backends.franka.worlds import FrankaOptions
+        from torchdoor.backends.franka.world import FrankaOptions
 
         if not self.host:
             raise ConfigError("the franka backend needs the robot's address: --host ADDRESS")
@@ -101,7 +101,7 @@ class FrankaBackend:
         return SequentialSimulator(setup, self.options())
 
     def worlds(self, setup: SimSetup, n_worlds: int) -> Any:
-        from torchdoor.backends.franka.worlds import FrankaWorlds
+        from torchdoor.backends.franka.world import FrankaWorlds
 
         if n_worlds != 1:
             raise ConfigError(f"a real arm is one world, not {n_worlds}")

@@ -186,6 +186,7 @@ def serve(
         rules = MechanismRules(
             m, task, m.joint(scene.opening_joint).id, m.joint(scene.handle_joint).id
         )
+        rules.set_latch(m, True, 0.0)  # the mechanism starts closed and latched
         scene.sim.register_pre_step_callback(lambda _sim: rules.apply(m, d))
         if state is not None:
             o, h = rules.opening_q, rules.handle_q

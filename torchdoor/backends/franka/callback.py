@@ -88,6 +88,32 @@ def breach(
     return FAULT_NONE, -1
 
 
+@dataclass(frozen=True)
+class FrictionCompensation:
+    """The joints' friction the callback compensates (numpy (n,) unless stated).
+
+    ``tau_f = coulomb (a + (1 - |a|) tanh(tau / torque_epsilon)) + viscous qdot`` with
+    ``a = tanh(qdot / velocity_epsilon)``: while a joint turns, its Coulomb friction along the
+    motion; at rest, along the torque the law commands, so a push breaks the static friction a
+    frictionless simulator does not have (a velocity-only compensation leaves it: a greedy
+    policy whose first push is below ~1 N m per joint never starts). Hold and damping-only
+    laws command no drive, so nothing is added there.
+
+    Attributes:
+        coulomb: N m. viscous: N m s/rad. velocity_epsilon: rad/s. torque_epsilon: N m.
+    """
+
+    coulomb: np.ndarray
+    viscous: np.ndarray
+    velocity_epsilon: float = 0.03
+    torque_epsilon: float = 0.3
+
+    def __call__(self, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        a = np.tanh(dq / self.velocity_epsilon)
+        at_rest = 1.0 - np.abs(a)
+        return self.coulomb * (a + at_rest * np.tanh(tau / self.torque_epsilon)) + self.viscous * dq
+
+
 class TorqueLoop:
     """The callback ``loop(state, dt, rel_t, abs_t, sent)`` of one torque motion.
 
@@ -99,10 +125,17 @@ class TorqueLoop:
         block: the shared block (the law in, the state, faults and timings out).
         limits: the client-side :class:`SafetyLimits`.
         motion: the franky motion whose ``set_torque`` publishes the torque.
+        friction: the joints' :class:`FrictionCompensation`, or None.
     """
 
-    def __init__(self, block: SharedBlock, limits: SafetyLimits, motion: Any) -> None:
-        self.block, self.limits, self.motion = block, limits, motion
+    def __init__(
+        self,
+        block: SharedBlock,
+        limits: SafetyLimits,
+        motion: Any,
+        friction: FrictionCompensation | None = None,
+    ) -> None:
+        self.block, self.limits, self.motion, self.friction = block, limits, motion, friction
         n = block.n
         self.n = n
         self.bias = np.zeros(n)
@@ -215,6 +248,8 @@ class TorqueLoop:
             excess = np.abs(dq) - self.onset
             if excess.max() > 0:
                 tau -= self.guard_damping * np.sign(dq) * np.maximum(excess, 0.0)
+            if self.friction is not None:
+                tau = tau + self.friction(dq, tau)
             if not np.isfinite(tau).all():
                 self.fault_joint[0], self.fault[0], hold = -1, FAULT_NONFINITE, True
         if hold:
@@ -259,4 +294,4 @@ class TorqueLoop:
             self.late_run = 0
 
 
-__all__ = ["SafetyLimits", "TorqueLoop", "breach"]
+__all__ = ["FrictionCompensation", "SafetyLimits", "TorqueLoop", "breach"]

@@ -24,6 +24,7 @@ the run folder for every later roll-out and ``--resume``.
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,10 +32,12 @@ import numpy as np
 import torch
 
 from torchdoor.backends.franka.arm import ArmError, ArmSettings, FrankaArm
-from torchdoor.backends.franka.control import SafetyLimits
+from torchdoor.backends.franka.callback import SafetyLimits
 from torchdoor.config import ConfigError
 from torchdoor.interface import FAULT_NAMES, FAULT_NONE, FAULT_REFLEX
 from torchdoor.rollout.protocol import ArmLimits, SimSetup, StepState
+
+log = logging.getLogger(__name__)
 
 GRASP_FILE = "grasp.json"
 TIMING_FILE = "franka_timing.json"
@@ -316,8 +319,14 @@ class FrankaWorlds:
         }
 
     def close(self) -> None:
-        """Stop the arm; the callback's :meth:`timing` to ``franka_timing.json`` of the run
-        folder."""
+        """Return the arm along the last roll-out's path (the mechanism left shut for whoever
+        comes next), stop it; the callback's :meth:`timing` to ``franka_timing.json`` of the
+        run folder."""
+        if self._path and self.arm.proc.is_alive():
+            try:
+                self.reset()
+            except (ResetError, ArmError) as exc:
+                log.warning("the arm did not return to its grasp at the end: %s", exc)
         if self.options.folder is not None and self.arm.proc.is_alive():
             path = Path(self.options.folder) / TIMING_FILE
             path.write_text(json.dumps(self.timing(), indent=2) + "\n")
