@@ -239,3 +239,24 @@ def test_learn_refuses_franka_options_on_a_simulator(capsys) -> None:
 
     assert main(["--host", "127.0.0.2", "--rollouts", "1", "--experiments", "1"]) == 2
     assert "options of --backend franka" in capsys.readouterr().err
+
+
+def test_the_twin_serves_on_a_loopback_address_only(capsys) -> None:
+    from torchdoor.apps.twin import main
+
+    assert main(["--host", "10.0.0.7", "--duration", "0"]) == 2
+    assert "loopback" in capsys.readouterr().err
+
+
+def test_a_rehearsals_folder_is_no_obstacle_to_the_real_run(tmp_path, capsys) -> None:
+    """``--dry-run`` writes RUN/dry-run; the real run into RUN is then accepted (here it
+    fails later, on the missing arm, not on the folder)."""
+    from torchdoor.apps.learn import main
+
+    (tmp_path / "dry-run").mkdir()
+    (tmp_path / "dry-run" / "summary.json").write_text("{}")
+    code = main(["--backend", "franka", "--robot", "fr3", "--logdir", str(tmp_path),
+                 "--rollouts", "1", "--experiments", "1", "--no-progress"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert "no torchdoor run" not in err
+    assert code == 2 and "--host" in err

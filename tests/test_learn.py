@@ -118,6 +118,9 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     ):
         assert tag in tags
     assert len(acc.Scalars("explore/terminal_cost")) == 2
+    # the learning curves open the Scalars tab (its groups sort by name); effort comes last
+    groups = sorted({t.split("/")[0] for t in tags if "/" in t})
+    assert groups[:2] == ["explore", "greedy"] and groups[-1] == "policy_effort", groups
     # one TensorBoard run: the HParams summaries sit in the run's own events (no nested run)
     assert [p.name for p in out.iterdir() if p.is_dir()] == []
     assert set(acc.PluginTagToContent("hparams")) >= {"_hparams_/experiment"}
@@ -145,6 +148,10 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     assert info.hparams["robot"].string_value == "lwr4"
     assert info.hparams["learner.sigma2"].number_value == 50.0
     assert len(info.hparams) <= 12
+    # the run's identity first in the experiment's columns (the tab ticks the first ones)
+    (exp,) = [v for k, v in acc.PluginTagToContent("hparams").items() if k.endswith("experiment")]
+    columns = plugin_data_pb2.HParamsPluginData.FromString(exp).experiment.hparam_infos
+    assert [c.name for c in columns][:3] == ["task", "robot", "seed"]
     assert (out / "fig2_terminal_cost.png").stat().st_size > 0
     assert (out / "fig4_force_profiles.png").stat().st_size > 0
     # replay without a display writes a GIF of the greedy roll-out

@@ -114,6 +114,11 @@ class RolloutConfig:
             cost: ``mechanism`` — its own joint (a simulator's encoder); ``arm`` — the tool's
             own path alone (:mod:`torchdoor.arm_progress`: the rotation about a hinge fitted
             to it, or the distance along it), as on a real door without an encoder.
+        arm_margin: with ``progress: arm``, the arm calls a mechanism open once its reading
+            passes the target by this fraction (0.05: 5 % beyond): a roll-out ends at its first
+            success, so its reading sits at the target, where the tool's small over-reading (the
+            grasp's give, a handle's residual turn) would call a door open a few hundredths of
+            a radian short of it.
     """
 
     episode_length: float = 6.0
@@ -125,6 +130,7 @@ class RolloutConfig:
     max_grasp_error: float = 0.03
     speed_guard: float = 0.7
     progress: Literal["mechanism", "arm"] = "mechanism"
+    arm_margin: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", "must be > 0")
@@ -151,6 +157,7 @@ class RolloutConfig:
         require(self.max_grasp_error > 0, "max_grasp_error", "must be > 0 m")
         require(self.joint_limit_margin >= 0, "joint_limit_margin", "must be >= 0 rad")
         require(self.progress in ("mechanism", "arm"), "progress", "must be mechanism or arm")
+        require(0 <= self.arm_margin < 1, "arm_margin", "must be in [0, 1)")
 
     def speed_guard_for(
         self, velocity_limits: np.ndarray, damping: tuple[float, ...] | np.ndarray

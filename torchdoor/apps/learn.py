@@ -321,7 +321,8 @@ def main(argv: list[str] | None = None) -> int:
                     "or choose another --logdir",
                     source=logdir,
                 )
-            if logdir.is_dir() and any(logdir.iterdir()) and not (logdir / "config.yaml").is_file():
+            others = [p for p in logdir.iterdir() if p.name != "dry-run"] if logdir.is_dir() else []
+            if others and not (logdir / "config.yaml").is_file():  # a rehearsal's folder is fine
                 raise ConfigError(
                     "is not empty and is no torchdoor run (no config.yaml): choose a new or "
                     "empty --logdir",

@@ -33,12 +33,12 @@ SUCCESS_TAG = "greedy success per experiment"
 def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     """Scalars of one learning cycle, step = roll-out count (1-based).
 
-    Groups, in TensorBoard's (alphabetical) order: ``effort/*`` (the wrench figures of
-    :mod:`torchdoor.effort`, median over experiments of the exploring roll-outs, median and 90th
-    percentile of the greedy ones), ``explore/*`` and ``greedy/*`` (means over
-    experiments; the terminal cost also as 10th/50th/90th percentiles and as a histogram over
-    experiments), then ``per_experiment/*`` (``eNN_<signal>``, one card per experiment; each
-    experiment's 0/1 greedy success is the image :func:`success_figure`, not a scalar).
+    Groups, in TensorBoard's (alphabetical) order, the learning curves first: ``explore/*`` and
+    ``greedy/*`` (means over experiments; the terminal cost also as 10th/50th/90th percentiles
+    and as a histogram over experiments), ``per_experiment/*`` (``eNN_<signal>``, one card per
+    experiment; each experiment's 0/1 greedy success is the image :func:`success_figure`, not a
+    scalar), then ``policy_effort/*`` (the wrench figures of :mod:`torchdoor.effort`, median
+    over experiments of the exploring roll-outs, median and 90th percentile of the greedy ones).
     """
     step = rec.index + 1
     E = rec.terminal_cost.shape[0]
@@ -57,7 +57,7 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
     if rec.effort is not None:  # how hard and how smoothly it pushed (torchdoor.effort)
         for name in FIGURES:
             writer.add_scalar(
-                f"effort/explore_{name}_median", rec.effort[name].median().item(), step
+                f"policy_effort/explore_{name}_median", rec.effort[name].median().item(), step
             )
     for e in range(E):
         tag = f"per_experiment/e{e:02d}"
@@ -73,9 +73,9 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
         writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
         for name in [*FIGURES, "commanded_peak_force"]:
             if name in g:
-                writer.add_scalar(f"effort/greedy_{name}_median", g[name].median().item(), step)
+                writer.add_scalar(f"policy_effort/greedy_{name}_median", g[name].median().item(), step)
                 writer.add_scalar(
-                    f"effort/greedy_{name}_p90", g[name].float().quantile(0.9).item(), step
+                    f"policy_effort/greedy_{name}_p90", g[name].float().quantile(0.9).item(), step
                 )
         for e in range(E):
             tag = f"per_experiment/e{e:02d}"

@@ -387,15 +387,14 @@ def _write_results(
             learner.rollout_index,
         )
     if writer is not None:
-        flat = hparams_of(config)
-        flat.update(
-            {
-                "task": task.name,
-                "robot": robot.name,
-                "experiments": summary["experiments"],
-                "seed": summary["seed"],
-            }
-        )
+        # the run's identity first: TensorBoard's HParams tab shows the first columns ticked
+        flat = {
+            "task": task.name,
+            "robot": robot.name,
+            "seed": summary["seed"],
+            "experiments": summary["experiments"],
+        }
+        flat.update(hparams_of(config))
         metrics = {"hparam/success_rate": summary["success_rate"]}
         if summary["mean_rollouts_to_learn"] is not None:
             metrics["hparam/mean_rollouts_to_learn"] = summary["mean_rollouts_to_learn"]

@@ -159,6 +159,7 @@ class OuterStep:
         self.guard = rollout.speed_guard_for(limits.velocity, worlds.robot.speed_guard_damping)
         self.q_pref = np.asarray(worlds.q_grasp, dtype=float)
         self.target = worlds.task.target
+        self.arm_target = self.target * (1.0 + rollout.arm_margin)  # progress: arm
 
     def joint_law(self, J: Tensor, wrench: Tensor) -> tuple[np.ndarray, np.ndarray]:
         """The outer step's torques ``tau_c = J^T [F; M]`` (K, n) N m and the transposed
@@ -195,9 +196,10 @@ class OuterStep:
     def measured(self, out: StepOutcome, progress: np.ndarray) -> None:
         """Judge the step ``out`` by the opening measured from the arm's path, ``progress``
         (w,) rad or m (:class:`torchdoor.arm_progress.ArmProgress`), instead of the
-        mechanism's joint: its success and its recorded opening."""
+        mechanism's joint: its success (at the target and ``rollout.arm_margin`` beyond) and
+        its recorded opening."""
         out.progress = np.asarray(progress, dtype=float)
-        out.opened = (out.fault == FAULT_NONE) & (out.progress >= self.target)
+        out.opened = (out.fault == FAULT_NONE) & (out.progress >= self.arm_target)
 
 
 __all__ = [
