@@ -73,7 +73,9 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
         writer.add_scalar("greedy/time_to_open", g["time_to_open"].mean().item(), step)
         for name in [*FIGURES, "commanded_peak_force"]:
             if name in g:
-                writer.add_scalar(f"policy_effort/greedy_{name}_median", g[name].median().item(), step)
+                writer.add_scalar(
+                    f"policy_effort/greedy_{name}_median", g[name].median().item(), step
+                )
                 writer.add_scalar(
                     f"policy_effort/greedy_{name}_p90", g[name].float().quantile(0.9).item(), step
                 )
