@@ -54,7 +54,8 @@ def fields(n: int) -> dict[str, tuple[int, ...]]:
         "ws_high": (3,),
         "durations": (RING,),
         "ring_pos": (1,),
-        "gap_max": (1,), "gaps_over": (1,),
+        "gap_max": (1,),
+        "gaps_over": (1,),
         "late": (1,),
         "alive": (1,),
     }
