@@ -64,6 +64,15 @@ class CycleRecord:
     progress (``rollout.progress: arm``) is measured against."""
 
 
+def experiment_seed(seed: int, experiment: int) -> int:
+    """The seed of experiment ``experiment``'s own noise stream in a run of ``seed``
+    (``learner.streams: per_experiment``): numpy's SeedSequence of the pair, so streams of
+    neighbouring seeds and experiments are unrelated."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([seed, experiment]).generate_state(1, dtype=np.uint64)[0])
+
+
 class Learner:
     """E independent experiments of Algorithm 1, batched.
 
@@ -115,6 +124,12 @@ class Learner:
             config.learner.time_weighting,
         )
         self.generator = torch.Generator().manual_seed(seed)
+        # ``streams: per_experiment``: one generator per experiment, seeded by (seed, e)
+        self.generators = (
+            [torch.Generator().manual_seed(experiment_seed(seed, e)) for e in range(self.E)]
+            if config.learner.streams == "per_experiment"
+            else []
+        )
         self.rollout_index = 0
         # the incumbent greedy policy of each experiment (``LearnerConfig.elitist``)
         self.incumbent = self._greedy_plan()
@@ -160,10 +175,15 @@ class Learner:
         wn = torch.zeros(E, D, M)
         tn = torch.zeros(E, D, T)
         if not greedy and self.cfg.learner.sigma2 > 0:
-            if self.cfg.learner.noise == "weights":
-                wn = std * torch.randn(E, D, M, generator=self.generator)
+            shape = (D, M) if self.cfg.learner.noise == "weights" else (D, T)
+            if self.generators:  # each experiment its own stream
+                draw = torch.stack([torch.randn(*shape, generator=g) for g in self.generators])
             else:
-                tn = std * torch.randn(E, D, T, generator=self.generator)
+                draw = torch.randn(E, *shape, generator=self.generator)
+            if self.cfg.learner.noise == "weights":
+                wn = std * draw
+            else:
+                tn = std * draw
             if D > 3:  # torques: their own scale, the same schedule
                 ratio = math.sqrt(self.cfg.learner.sigma2_torque / self.cfg.learner.sigma2)
                 wn[:, 3:] *= ratio
@@ -513,6 +533,7 @@ class Learner:
             "weights": self.weights.clone(),
             "sampler": self.sampler.state_dict(),
             "generator": self.generator.get_state(),
+            "generators": [g.get_state() for g in self.generators],
             "rollout_index": self.rollout_index,
             "history": [dataclasses.asdict(h) for h in self.history],
             "incumbent": dataclasses.asdict(self.incumbent),
@@ -528,6 +549,8 @@ class Learner:
         self.weights = state["weights"].clone()
         self.sampler.load_state_dict(state["sampler"])
         self.generator.set_state(state["generator"])
+        for g, s in zip(self.generators, state.get("generators", []), strict=False):
+            g.set_state(s)
         self.rollout_index = int(state["rollout_index"])
         self.history = [CycleRecord(**h) for h in state["history"]]
         if "incumbent" in state:
