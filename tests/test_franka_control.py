@@ -20,6 +20,7 @@ from torchdoor.backends.franka.world import (
 )
 from torchdoor.config import ConfigError
 from torchdoor.interface import (
+    FAULT_CALLBACK,
     FAULT_JOINT_LIMIT,
     FAULT_LATE,
     FAULT_NONE,
@@ -84,8 +85,8 @@ def test_the_callback_evaluates_the_outer_steps_law_with_its_guard(block: Shared
     damping = np.linspace(0.5, 2.0, N)
     bias, gain = inner_loop_law(tau_c, damping, (nt, rng.normal(size=(1, N)), 5.0, 0.5))
     onset, gd = np.full(N, 0.4), np.full(N, 10.0)
-    block.write_law(bias[0], gain[0], (onset, gd))
     loop = TorqueLoop(block, _limits(), _Motion())
+    block.write_law(bias[0], gain[0], (onset, gd))
     q, dq = rng.uniform(-1, 1, N), rng.uniform(-0.8, 0.8, N)
     tau = _tick(loop, q, dq)
     x = np.concatenate([q, dq])
@@ -129,8 +130,8 @@ def test_a_breach_is_a_named_fault_and_a_hold(block, q, dq, ee, f, code) -> None
     lim = _limits()
     assert breach(lim, q, dq, np.asarray(ee, float), np.asarray(f, float),
                   (block.ws_low, block.ws_high))[0] == code  # fmt: skip
-    block.write_law(np.full(N, 5.0), np.zeros((N, 2 * N)), None)
     loop = TorqueLoop(block, lim, _Motion())
+    block.write_law(np.full(N, 5.0), np.zeros((N, 2 * N)), None)
     tau = _tick(loop, q, dq, ee=ee, f=f)
     assert block.fault[0] == code
     np.testing.assert_allclose(tau, np.clip(-4.0 * np.nan_to_num(dq), -30, 30))
@@ -139,8 +140,8 @@ def test_a_breach_is_a_named_fault_and_a_hold(block, q, dq, ee, f, code) -> None
 
 
 def test_a_nonfinite_law_is_refused(block: SharedBlock) -> None:
-    block.write_law(np.full(N, np.nan), np.zeros((N, 2 * N)), None)
     loop = TorqueLoop(block, _limits(), _Motion())
+    block.write_law(np.full(N, np.nan), np.zeros((N, 2 * N)), None)
     tau = _tick(loop, np.zeros(N), np.full(N, 0.1))
     assert block.fault[0] == FAULT_NONFINITE
     assert np.isfinite(tau).all()
@@ -160,9 +161,11 @@ def test_an_exception_in_the_callback_holds_the_arm(block: SharedBlock) -> None:
     """franky prints and swallows a callback's exception: the loop catches it itself, raises
     a fault and commands zero torque."""
     loop = TorqueLoop(block, _limits(), _Motion())
+    block.dq[:] = 0.5  # the last speeds it saw
     loop(SimpleNamespace(), _Seconds(0.001), None, None, None)  # no fields at all
-    assert block.fault[0] == FAULT_NONFINITE
-    np.testing.assert_allclose(loop.motion.sent[-1], 0.0)
+    assert block.fault[0] == FAULT_CALLBACK
+    np.testing.assert_allclose(loop.motion.sent[-1], -4.0 * 0.5)  # the hold's damping
+    assert block.state_seq[0] % 2 == 0  # the state lock is left even
 
 
 def test_the_duration_ring_keeps_the_last_entries_in_order(block: SharedBlock) -> None:
@@ -260,3 +263,31 @@ def test_a_rehearsals_folder_is_no_obstacle_to_the_real_run(tmp_path, capsys) ->
     err = capsys.readouterr().err
     assert "no torchdoor run" not in err
     assert code == 2 and "--host" in err
+
+
+def test_a_law_left_in_the_block_is_not_adopted_and_a_law_expires(block: SharedBlock) -> None:
+    """A new loop (a start, a recovery) holds until a law is written after it; a law past its
+    deadline (robot time) is a hold: a learner that stops handing laws over leaves no push."""
+    block.write_law(np.full(N, 5.0), np.zeros((N, 2 * N)), None)  # a stale push
+    loop = TorqueLoop(block, _limits(), _Motion())
+    np.testing.assert_allclose(_tick(loop, np.zeros(N), np.full(N, 0.1)), -0.4)  # damping
+    block.write_law(np.full(N, 5.0), np.zeros((N, 2 * N)), None, deadline=0.0015)
+    np.testing.assert_allclose(_tick(loop, np.zeros(N), np.zeros(N)), 5.0)  # at t = 1 ms
+    np.testing.assert_allclose(_tick(loop, np.zeros(N), np.full(N, 0.1)), -0.4)  # at 2 ms
+    assert block.fault[0] == FAULT_NONE  # an expired law is a hold, not a fault
+
+
+def test_a_relaxed_loop_lets_a_reset_bring_a_breaching_arm_back(block: SharedBlock) -> None:
+    loop = TorqueLoop(block, _limits(), _Motion())
+    block.write_law(np.full(N, 1.0), np.zeros((N, 2 * N)), None)
+    block.relaxed[0] = 1.0
+    np.testing.assert_allclose(_tick(loop, np.full(N, 2.1), np.zeros(N)), 1.0)
+    assert block.fault[0] == FAULT_NONE
+    _tick(loop, np.zeros(N), np.full(N, 3.0))  # its speed limit still holds
+    assert block.fault[0] == FAULT_VELOCITY
+
+
+def test_a_nonfinite_tool_point_or_wrench_is_a_fault(block: SharedBlock) -> None:
+    loop = TorqueLoop(block, _limits(), _Motion())
+    _tick(loop, np.zeros(N), np.zeros(N), ee=(np.nan, 0.0, 0.5))
+    assert block.fault[0] == FAULT_NONFINITE

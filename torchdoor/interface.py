@@ -28,7 +28,7 @@ from torchdoor.config import require
 
 FAULT_NONE, FAULT_NONFINITE, FAULT_VELOCITY, FAULT_JOINT_LIMIT, FAULT_GRASP = 0, 1, 2, 3, 4
 # a real arm's client-side safety (torchdoor.backends.franka) adds these
-FAULT_WORKSPACE, FAULT_WRENCH, FAULT_REFLEX, FAULT_LATE = 5, 6, 7, 8
+FAULT_WORKSPACE, FAULT_WRENCH, FAULT_REFLEX, FAULT_LATE, FAULT_CALLBACK = 5, 6, 7, 8, 9
 FAULT_NAMES = {
     FAULT_NONE: "none",
     FAULT_NONFINITE: "non-finite state",
@@ -39,6 +39,7 @@ FAULT_NAMES = {
     FAULT_WRENCH: "tool wrench over its limit",
     FAULT_REFLEX: "the robot's reflex or a lost connection",
     FAULT_LATE: "control callback late",
+    FAULT_CALLBACK: "control callback raised",
 }
 
 
@@ -262,6 +263,7 @@ class PhysicsSettings:
 
 
 __all__ = [
+    "FAULT_CALLBACK",
     "FAULT_GRASP",
     "FAULT_JOINT_LIMIT",
     "FAULT_LATE",

@@ -47,7 +47,7 @@ class ArmSettings:
             to turn, more than the learner's exploration pushes at first.
         friction_viscous: its viscous friction compensated (n,) N m s/rad.
         friction_epsilon: the speed (rad/s) over which the compensation turns with the motion.
-        connect_timeout: s to wait for the connection.
+        friction: whether the callback compensates friction at all.
     """
 
     host: str
@@ -58,17 +58,32 @@ class ArmSettings:
     friction_coulomb: tuple[float, ...] = (1.137, 1.137, 1.137, 1.137, 0.763, 0.44, 0.248)
     friction_viscous: tuple[float, ...] = (0.21, 0.21, 0.21, 0.21, 0.21, 0.21, 0.21)
     friction_epsilon: float = 0.03
-    connect_timeout: float = 20.0
+    friction: bool = True
+
+
+def _stop_motion(robot: object, franky: object, block: SharedBlock) -> None:
+    """End a torque motion: hold (damping) first, then libfranka's torque stop, then wait for
+    the control thread (so the callback never touches a closed block)."""
+    block.hold[0] = 1.0
+    with contextlib.suppress(Exception):
+        if robot.is_in_control:  # type: ignore[attr-defined]
+            robot.move(franky.TorqueStopMotion())  # type: ignore[attr-defined]
+    with contextlib.suppress(Exception):
+        robot.join_motion(timeout=2.0)  # type: ignore[attr-defined]
 
 
 def arm_main(
     conn: Connection, settings: ArmSettings, n: int, block_name: str, limits: SafetyLimits
 ) -> None:
-    """The arm's process: connect, set the reflex thresholds, then serve commands."""
+    """The arm's process: connect, set the reflex thresholds, then serve commands. Whatever
+    ends it — the learner closing the pipe or dying, a command to close — stops the motion
+    before the block is released; Ctrl-C is the learner's to handle (the learner ends it)."""
     import os
+    import signal
 
     import franky
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the learner's Ctrl-C: it stops this process
     block = SharedBlock(n, block_name)
     # ahead of the learner's process for the cores (libfranka's own control thread runs
     # SCHED_FIFO where the kernel is real-time)
@@ -86,45 +101,40 @@ def arm_main(
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
         block.close()
         return
-    block.alive[0] = 1.0
-    motion = None
+    friction = None
+    if settings.friction:
+        friction = FrictionCompensation(
+            np.asarray(settings.friction_coulomb, dtype=float),
+            np.asarray(settings.friction_viscous, dtype=float),
+            settings.friction_epsilon,
+        )
     try:
         while True:
-            msg = conn.recv()
-            cmd = msg[0]
+            try:
+                cmd = conn.recv()[0]
+            except (EOFError, OSError):  # the learner has gone
+                return
             try:
                 if cmd == "start":
-                    friction = FrictionCompensation(
-                        np.asarray(settings.friction_coulomb, dtype=float),
-                        np.asarray(settings.friction_viscous, dtype=float),
-                        settings.friction_epsilon,
-                    )
                     motion = franky.SimpleTorqueMotion(max_delta_tau=settings.max_delta_tau)
                     motion.register_callback(TorqueLoop(block, limits, motion, friction))
                     robot.move(motion, asynchronous=True, cutoff_frequency=1000.0)
                     conn.send(("ok", None))
-                elif cmd == "poll":
-                    conn.send(("ok", bool(robot.poll_motion())))
                 elif cmd == "recover":
                     conn.send(("ok", bool(robot.recover_from_errors())))
                 elif cmd == "stop":
-                    if motion is not None and robot.is_in_control:
-                        robot.move(franky.TorqueStopMotion())
-                    motion = None
+                    _stop_motion(robot, franky, block)
                     conn.send(("ok", None))
                 elif cmd == "close":
-                    if motion is not None and robot.is_in_control:
-                        robot.move(franky.TorqueStopMotion())
+                    _stop_motion(robot, franky, block)
                     conn.send(("ok", None))
                     return
                 else:
                     conn.send(("error", f"unknown command {cmd!r}"))
             except Exception as exc:  # a reflex, a lost connection: the caller decides
                 conn.send(("reflex", f"{type(exc).__name__}: {exc}"))
-    except (EOFError, KeyboardInterrupt):
-        return
     finally:
-        block.alive[0] = 0.0
+        _stop_motion(robot, franky, block)
         block.close()
 
 
@@ -148,7 +158,12 @@ class FrankaArm:
         )
         self.proc.start()
         child.close()
-        kind, value = self._receive(settings.connect_timeout + 30.0, "connecting")
+        self._broken = False
+        try:
+            kind, value = self._receive(60.0, "connecting")
+        except ArmError:
+            self.close()
+            raise
         if kind != "ready":
             self.close()
             raise ArmError(f"cannot reach the arm at {settings.host}: {value}")
@@ -156,6 +171,7 @@ class FrankaArm:
 
     def _receive(self, timeout: float, doing: str) -> tuple[str, Any]:
         if not self._conn.poll(timeout):
+            self._broken = True  # a late reply would answer the next command: no more
             alive = self.proc.is_alive()
             raise ArmError(
                 f"the arm's process {'did not answer' if alive else 'died'} while "
@@ -167,8 +183,10 @@ class FrankaArm:
             raise ArmError(f"the arm's process died while {doing} ({self.settings.host})") from None
 
     def command(self, cmd: str, timeout: float = 10.0) -> tuple[str, Any]:
-        """Send ``cmd`` (start, poll, recover, stop); its ``(kind, value)``: ``ok``, or
+        """Send ``cmd`` (start, recover, stop, close); its ``(kind, value)``: ``ok``, or
         ``reflex`` with libfranka's message."""
+        if self._broken:
+            raise ArmError(f"the arm's process stopped answering ({self.settings.host})")
         if not self.proc.is_alive():
             raise ArmError(f"the arm's process has died ({self.settings.host})")
         try:
@@ -179,9 +197,14 @@ class FrankaArm:
 
     # ------------------------------------------------------------------ law and state
     def write_law(
-        self, bias: np.ndarray, gain: np.ndarray, guard: tuple[np.ndarray, np.ndarray] | None
+        self,
+        bias: np.ndarray,
+        gain: np.ndarray,
+        guard: tuple[np.ndarray, np.ndarray] | None,
+        deadline: float = np.inf,
     ) -> None:
-        self.block.write_law(bias, gain, guard)
+        """Hand the callback a law, valid until the robot time ``deadline`` (s)."""
+        self.block.write_law(bias, gain, guard, deadline)
 
     def state(self) -> dict[str, np.ndarray]:
         return self.block.read_state()
@@ -197,7 +220,8 @@ class FrankaArm:
         while b.robot_time[0] < robot_time and b.fault[0] == FAULT_NONE:
             if time.monotonic() > deadline:
                 return False
-            time.sleep(0.0002)
+            left = robot_time - b.robot_time[0]  # sleep most of it, then poll finely
+            time.sleep(max(0.0002, 0.5 * left))
         return True
 
     def ticking(self, within: float = 0.5) -> bool:
@@ -220,16 +244,23 @@ class FrankaArm:
         """The box (3,) m, base frame, the EE point must stay in from the next tick on."""
         self.block.ws_low[:], self.block.ws_high[:] = low, high
 
+    def set_relaxed(self, on: bool) -> None:
+        """Joint-limit and workspace tests off (a reset bringing a breaching arm back inside)."""
+        self.block.relaxed[0] = 1.0 if on else 0.0
+
     def set_hold(self, on: bool) -> None:
         self.block.hold[0] = 1.0 if on else 0.0
 
     def close(self) -> None:
+        """Stop the motion and the arm's process (it holds the arm first), release the block."""
+        self.set_hold(True)
         if self.proc.is_alive():
             with contextlib.suppress(ArmError):
                 self.command("close", timeout=10.0)
             self.proc.join(timeout=5.0)
             if self.proc.is_alive():
                 self.proc.terminate()
+                self.proc.join(timeout=5.0)
         self.block.close()
 
 

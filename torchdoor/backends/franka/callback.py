@@ -23,6 +23,7 @@ import numpy as np
 
 from torchdoor.backends.franka.shared import RING, SharedBlock
 from torchdoor.interface import (
+    FAULT_CALLBACK,
     FAULT_JOINT_LIMIT,
     FAULT_LATE,
     FAULT_NONE,
@@ -67,20 +68,23 @@ def breach(
     ee: np.ndarray,
     f_ext: np.ndarray,
     box: tuple[np.ndarray, np.ndarray],
+    relaxed: bool = False,
 ) -> tuple[int, int]:
     """The first limit a tick's state breaks, as ``(FAULT_*, joint or -1)``: a non-finite
     state, joint position, joint speed, workspace, external wrench (``(FAULT_NONE, -1)`` if
     none). ``q``, ``dq`` (n,) rad, rad/s; ``ee`` (3,) m, base frame; ``f_ext`` (6,) N, N m;
-    ``box``: the workspace's ``(low, high)`` (3,) m each."""
-    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+    ``box``: the workspace's ``(low, high)`` (3,) m each; ``relaxed``: no joint-limit or
+    workspace test (a reset bringing a breaching arm back inside)."""
+    finite = np.isfinite(q).all() and np.isfinite(dq).all()
+    if not (finite and np.isfinite(ee).all() and np.isfinite(f_ext).all()):
         return FAULT_NONFINITE, -1
     out = (q < limits.lower) | (q > limits.upper)
-    if out.any():
+    if out.any() and not relaxed:
         return FAULT_JOINT_LIMIT, int(np.argmax(out))
     fast = np.abs(dq) > limits.velocity
     if fast.any():
         return FAULT_VELOCITY, int(np.argmax(fast))
-    if ((ee < box[0]) | (ee > box[1])).any():
+    if ((ee < box[0]) | (ee > box[1])).any() and not relaxed:
         return FAULT_WORKSPACE, -1
     f2, m2 = float(f_ext[:3] @ f_ext[:3]), float(f_ext[3:] @ f_ext[3:])
     if f2 > limits.max_force**2 or m2 > limits.max_moment**2:
@@ -96,8 +100,11 @@ class FrictionCompensation:
     ``a = tanh(qdot / velocity_epsilon)``: while a joint turns, its Coulomb friction along the
     motion; at rest, along the torque the law commands, so a push breaks the static friction a
     frictionless simulator does not have (a velocity-only compensation leaves it: a greedy
-    policy whose first push is below ~1 N m per joint never starts). Hold and damping-only
-    laws command no drive, so nothing is added there.
+    policy whose first push is below ~1 N m per joint never starts). Never during a hold. It
+    adds to the law's push near rest (up to ``coulomb / torque_epsilon`` times a small torque)
+    and partly offsets the arm's damping (the viscous term): it is for an arm whose joints do
+    not compensate their own friction — franky-sim's FR3; a real FR3's joint torque control
+    does (``FrankaOptions.friction``).
 
     Attributes:
         coulomb: N m. viscous: N m s/rad. velocity_epsilon: rad/s. torque_epsilon: N m.
@@ -143,7 +150,8 @@ class TorqueLoop:
         self.gain[np.arange(n), n + np.arange(n)] = -limits.hold_damping  # until a law arrives
         self.onset = np.full(n, np.inf)
         self.guard_damping = np.zeros(n)
-        self.seen = -1.0
+        self.seen = float(block.law_seq[0])  # a law left in the block is not adopted
+        self.deadline = np.inf
         self.x = np.zeros(2 * n)
         self.last_wall = 0.0
         self.late_run = 0
@@ -155,6 +163,7 @@ class TorqueLoop:
             self.b_onset,
             self.b_damping,
             self.guard_on,
+            self.b_deadline,
             self.state_seq,
             self.ticks,
             self.robot_time,
@@ -166,6 +175,7 @@ class TorqueLoop:
             self.fault,
             self.fault_joint,
             self.hold,
+            self.relaxed,
             self.ws_low,
             self.ws_high,
             self.durations,
@@ -182,6 +192,7 @@ class TorqueLoop:
                 "onset",
                 "guard_damping",
                 "guard_on",
+                "deadline",
                 "state_seq",
                 "ticks",
                 "robot_time",
@@ -193,6 +204,7 @@ class TorqueLoop:
                 "fault",
                 "fault_joint",
                 "hold",
+                "relaxed",
                 "ws_low",
                 "ws_high",
                 "durations",
@@ -216,31 +228,33 @@ class TorqueLoop:
         bias, gain = self.b_bias.copy(), self.b_gain.copy()
         onset = self.b_onset.copy() if self.guard_on[0] == 1.0 else np.full(self.n, np.inf)
         damping = self.b_damping.copy()
+        deadline = float(self.b_deadline[0])
         if self.law_seq[0] != s1:
             return
-        self.bias, self.gain, self.onset, self.guard_damping, self.seen = (
-            bias,
-            gain,
-            onset,
-            damping,
-            s1,
-        )
+        self.bias, self.gain, self.onset, self.guard_damping = bias, gain, onset, damping
+        self.deadline, self.seen = deadline, s1
 
     def torque(
         self, q: np.ndarray, dq: np.ndarray, ee: np.ndarray, f_ext: np.ndarray
     ) -> np.ndarray:
-        """The torque (n,) N m of one tick (gravity excluded), faults raised in the block."""
+        """The torque (n,) N m of one tick (gravity excluded), faults raised in the block. A
+        hold — a fault, the outer process's request, or a law past its deadline — is pure
+        joint damping."""
         n, x = self.n, self.x
         self._refresh_law()
         x[:n], x[n:] = q, dq
-        hold = self.hold[0] == 1.0 or self.fault[0] != FAULT_NONE
+        hold = (
+            self.hold[0] == 1.0 or self.fault[0] != FAULT_NONE or self.robot_time[0] > self.deadline
+        )
         if not hold:
+            relaxed = self.relaxed[0] == 1.0
             f2 = f_ext * f_ext
             wrench2 = np.array([f2[:3].sum(), f2[3:].sum()])
             ok = (np.abs(x - self.centre) <= self.half).all()  # NaN compares False
             ok = ok and (ee >= self.ws_low).all() and (ee <= self.ws_high).all()
-            if not (ok and (wrench2 <= self.wrench2).all()):
-                code, joint = breach(self.limits, q, dq, ee, f_ext, (self.ws_low, self.ws_high))
+            if relaxed or not (ok and (wrench2 <= self.wrench2).all()):
+                code, joint = breach(self.limits, q, dq, ee, f_ext, (self.ws_low, self.ws_high),
+                                     relaxed)  # fmt: skip
                 if code != FAULT_NONE:
                     self.fault_joint[0], self.fault[0], hold = joint, code, True
         if not hold:
@@ -253,8 +267,13 @@ class TorqueLoop:
             if not np.isfinite(tau).all():
                 self.fault_joint[0], self.fault[0], hold = -1, FAULT_NONFINITE, True
         if hold:
-            tau = -self.limits.hold_damping * np.nan_to_num(dq)
+            return self.hold_torque(dq)
         return np.clip(tau, -self.limits.torque, self.limits.torque)
+
+    def hold_torque(self, dq: np.ndarray) -> np.ndarray:
+        """The hold: joint damping on the speeds (a non-finite speed counts as 0), clipped."""
+        speed = np.nan_to_num(dq, nan=0.0, posinf=0.0, neginf=0.0)
+        return np.clip(-self.limits.hold_damping * speed, -self.limits.torque, self.limits.torque)
 
     def __call__(self, state: Any, dt: Any, rel_t: Any, abs_t: Any, sent: Any) -> None:
         t0 = time.perf_counter()
@@ -263,17 +282,21 @@ class TorqueLoop:
             dq = np.asarray(state.dq, dtype=float)
             ee = np.asarray(state.O_T_EE.translation, dtype=float)
             f_ext = np.asarray(state.O_F_ext_hat_K, dtype=float)
+            step = dt.to_sec()
             tau = self.torque(q, dq, ee, f_ext)
             self.motion.set_torque(tau)
+            # the state last, everything computed: the lock is odd for a few copies only
             self.state_seq[0] += 1
             self.ticks[0] += 1
-            self.robot_time[0] += dt.to_sec()
+            self.robot_time[0] += step
             self.q[:], self.dq[:], self.tau[:], self.ee[:], self.f_ext[:] = q, dq, tau, ee, f_ext
             self.state_seq[0] += 1
         except Exception:  # franky swallows a callback's exception: hold instead
-            self.fault[0] = FAULT_NONFINITE
+            if self.state_seq[0] % 2 == 1:
+                self.state_seq[0] += 1
+            self.fault_joint[0], self.fault[0] = -1, FAULT_CALLBACK
             with contextlib.suppress(Exception):
-                self.motion.set_torque(np.zeros(self.n))
+                self.motion.set_torque(self.hold_torque(self.dq.copy()))
         spent = time.perf_counter() - t0
         pos = int(self.ring_pos[0])
         self.durations[pos % RING] = spent * 1e6

@@ -2,9 +2,9 @@
 
 ``--backend franka --host ADDRESS``: one real arm (or its twin, ``python -m torchdoor.twin``),
 so one world; the roll-outs of a learning cycle run one after another
-(:class:`SequentialSimulator`), each followed by a reset without a person. The learner, the
-agent and the outer step are the simulators' code; progress is measured by the arm alone
-(``rollout.progress: arm``): a real door has no encoder.
+(:class:`SequentialSimulator`), each from a reset without a person (the arm returns along the
+last roll-out's path). The learner, the agent and the outer step are the simulators' code;
+progress is measured by the arm alone (``rollout.progress: arm``): a real door has no encoder.
 """
 
 from __future__ import annotations

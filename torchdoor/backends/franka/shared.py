@@ -4,16 +4,22 @@ One block of float64 fields (:func:`fields`) in a
 :class:`multiprocessing.shared_memory.SharedMemory`:
 
 * **the law** the outer step hands over (``bias`` (n,) N m, ``gain`` (n, 2n), the speed guard's
-  ``onset`` (n,) rad/s and ``guard_damping`` (n,) N m s/rad, ``guard_on``), behind a sequence
-  lock (``law_seq``, odd while it is written): the control callback copies it only when the
-  count is even and unchanged across its copy, else keeps the law it had, so it never waits for
-  the writer;
+  ``onset`` (n,) rad/s and ``guard_damping`` (n,) N m s/rad, ``guard_on``, and its
+  ``deadline``: the robot time (s) after which the callback holds the arm, so a learner that
+  stops handing over laws — it hangs, it died, a roll-out ended — leaves no push acting),
+  behind a sequence lock (``law_seq``, odd while it is written): the control callback copies
+  it only when the count is even and unchanged across its copy, else keeps the law it had, so
+  it never waits for the writer (x86-64's store order; a weakly ordered CPU would need
+  barriers);
 * **the state** the callback writes at every tick (``ticks``, the robot's ``robot_time`` (s),
-  ``q``, ``dq``, ``tau`` (the torque commanded, gravity excluded), ``ee`` (3,) the flange's
-  EE point in the base frame, ``f_ext`` (6,) libfranka's external wrench estimate), behind
+  ``q``, ``dq``, ``tau`` (the torque commanded, gravity excluded), ``ee`` (3,) libfranka's
+  end-effector point (``O_T_EE``: the frame set in Desk, the hand's TCP by default) in the
+  base frame, ``f_ext`` (6,) libfranka's external wrench estimate), behind
   ``state_seq``;
 * **safety**: ``fault`` (a ``FAULT_*`` code the callback raised, 0 none), ``fault_joint``,
-  ``hold`` (1: the callback damps the arm to rest, whatever the law says), the workspace box
+  ``hold`` (1: the callback damps the arm to rest, whatever the law says), ``relaxed`` (1: the
+  joint-limit and workspace tests are off, while a reset brings a breaching arm back), the
+  workspace box
   ``ws_low``, ``ws_high`` (3,) m, base frame (set once the grasp is known; unbounded before);
 * **timing**: the callback's own duration per tick in a ring of :data:`RING` entries
   (``durations`` (µs), ``ring_pos``), the longest wall gap between ticks (``gap_max`` s), the
@@ -39,6 +45,7 @@ def fields(n: int) -> dict[str, tuple[int, ...]]:
         "onset": (n,),
         "guard_damping": (n,),
         "guard_on": (1,),
+        "deadline": (1,),
         "state_seq": (1,),
         "ticks": (1,),
         "robot_time": (1,),
@@ -50,6 +57,7 @@ def fields(n: int) -> dict[str, tuple[int, ...]]:
         "fault": (1,),
         "fault_joint": (1,),
         "hold": (1,),
+        "relaxed": (1,),
         "ws_low": (3,),
         "ws_high": (3,),
         "durations": (RING,),
@@ -57,7 +65,6 @@ def fields(n: int) -> dict[str, tuple[int, ...]]:
         "gap_max": (1,),
         "gaps_over": (1,),
         "late": (1,),
-        "alive": (1,),
     }
 
 
@@ -99,10 +106,13 @@ class SharedBlock:
         bias: np.ndarray,
         gain: np.ndarray,
         guard: tuple[np.ndarray, np.ndarray] | None,
+        deadline: float = np.inf,
     ) -> None:
-        """Hand a new affine law to the callback (the sequence lock around it)."""
+        """Hand a new affine law to the callback (the sequence lock around it), valid until the
+        robot time ``deadline`` (s)."""
         seq = self._views["law_seq"]
         seq[0] += 1  # odd: being written
+        self._views["deadline"][0] = deadline
         self._views["bias"][:] = bias
         self._views["gain"][:] = gain
         if guard is None:
@@ -119,11 +129,12 @@ class SharedBlock:
         ``dq``, ``tau``, ``ee``, ``f_ext``, ``fault``, ``fault_joint``)."""
         keys = ("ticks", "robot_time", "q", "dq", "tau", "ee", "f_ext", "fault", "fault_joint")
         seq = self._views["state_seq"]
-        while True:
+        for _ in range(100_000):  # a writer holds it for microseconds
             s1 = seq[0]
             out = {k: self._views[k].copy() for k in keys}
             if s1 % 2 == 0 and seq[0] == s1:
                 return out
+        raise RuntimeError("the arm's state stayed locked: its control callback died mid-write")
 
     def callback_durations(self) -> np.ndarray:
         """The callback durations kept (µs), oldest first."""

@@ -275,6 +275,7 @@ class Twin:
         self._state: TwinState | None = None
 
     def start(self) -> Twin:
+        self.state_file.unlink(missing_ok=True)  # a state file of an earlier twin is not ours
         cmd = [
             sys.executable,
             "-m",
@@ -302,10 +303,9 @@ class Twin:
                     if self._state.read()["ready"] == 1.0:
                         return self
             time.sleep(0.1)
+        tail = self.log_tail()
         self.stop()
-        raise TwinError(
-            f"the twin did not serve within {self.ready_timeout:g} s: {self.log_tail()}"
-        )
+        raise TwinError(f"the twin did not serve within {self.ready_timeout:g} s: {tail}")
 
     def log_tail(self, n: int = 600) -> str:
         with contextlib.suppress(OSError):

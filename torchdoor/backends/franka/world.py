@@ -55,7 +55,12 @@ class FrankaOptions:
         host: the robot's (or twin's) address. folder: the run folder (the grasp is saved
             there). grasp: a grasp file to use (JSON: ``robot``, ``q``), else the run folder's,
             else the arm's configuration at the start.
-        realtime: demand a real-time kernel.
+        realtime: demand a real-time kernel (libfranka's ``RealtimeConfig.Enforce``); None:
+            on for a robot, off for a twin on a loopback address (127.x.y.z).
+        friction: compensate joint friction in the callback (static and Coulomb: a
+            frictionless simulator's learner meets a real arm's joints); None: on for a twin
+            (franky-sim's FR3 has MuJoCo Menagerie's friction and no compensation of its own),
+            off for a robot (a real FR3's joint torque control compensates its friction).
         speed_fraction, torque_fraction: the callback's joint speed and torque limits as
             fractions of the robot file's (data-sheet) limits.
         joint_margin: rad kept from every joint limit.
@@ -68,12 +73,17 @@ class FrankaOptions:
             ticks in a row are a fault; a real arm aborts past 1 ms).
         reset_stiffness: joint stiffness of a reset as a fraction of each joint's torque limit
             per rad (N m/rad); its damping ``reset_damping`` times the stiffness (s).
+        reset_lag: rad: the largest joint error the reset's reference may run ahead of the arm
+            (a jammed mechanism ends the reset instead of a torque that grows to the clip).
+        grasp_tolerance: rad: the largest joint distance between a grasp file and the arm at
+            the start (the arm must be at the handle already).
     """
 
     host: str
     folder: Path | None = None
     grasp: Path | None = None
-    realtime: bool = False
+    realtime: bool | None = None
+    friction: bool | None = None
     speed_fraction: float = 0.8
     torque_fraction: float = 0.8
     joint_margin: float = 0.05
@@ -86,6 +96,13 @@ class FrankaOptions:
     callback_budget: float = 0.0009
     reset_stiffness: float = 2.0
     reset_damping: float = 0.12
+    reset_lag: float = 0.15
+    grasp_tolerance: float = 0.1
+
+    @property
+    def twin(self) -> bool:
+        """Whether the host is a loopback address (franky-sim's twin)."""
+        return self.host.startswith("127.")
 
 
 def load_grasp(path: Path, robot_name: str, n: int) -> np.ndarray:
@@ -136,7 +153,9 @@ def safety_limits(setup: SimSetup, limits: ArmLimits, options: FrankaOptions) ->
         torque=limits.torque * options.torque_fraction,
         max_force=options.max_force,
         max_moment=options.max_moment,
-        hold_damping=np.maximum(5.0 * damping, 1.0),
+        hold_damping=np.maximum(
+            np.asarray(setup.robot.speed_guard_damping, dtype=float), 5.0 * damping
+        ),
         budget=options.callback_budget,
     )
 
@@ -173,20 +192,38 @@ class FrankaWorlds:
             grasp_file = folder / GRASP_FILE
         q_file = None if grasp_file is None else load_grasp(grasp_file, robot.name, n)
         self.safety = safety_limits(setup, self.limits, options)
-        self.arm = FrankaArm(
-            ArmSettings(host=options.host, realtime=options.realtime), n, self.safety
+        twin = options.twin
+        settings = ArmSettings(
+            host=options.host,
+            realtime=not twin if options.realtime is None else options.realtime,
+            friction=twin if options.friction is None else options.friction,
         )
-        q_grasp = q_file if q_file is not None else self.arm.q_at_connect.copy()
-        if folder is not None and grasp_file != folder / GRASP_FILE:
-            source = str(grasp_file) if grasp_file is not None else "the arm at the run's start"
-            save_grasp(folder / GRASP_FILE, robot.name, q_grasp, source)
-        self.arm.set_workspace(*workspace_box(options, self._tool(q_grasp)))
-        self.q_grasp = q_grasp[None]
+        self.arm = FrankaArm(settings, n, self.safety)
+        self._failed = False
         self._path: list[np.ndarray] = []
-        self._start_motion()
+        self._next = 0.0  # the robot time the running outer step ends at
         fd = np.asarray(robot.damping_for(False), dtype=float)
         self._reset_k = options.reset_stiffness * self.limits.torque
         self._reset_d = np.maximum(options.reset_damping * self._reset_k, 2.0 * fd)
+        try:
+            q_grasp = q_file if q_file is not None else self.arm.q_at_connect.copy()
+            off = np.abs(self.arm.q_at_connect - q_grasp)
+            if off.max() > options.grasp_tolerance:
+                j = int(off.argmax())
+                raise ConfigError(
+                    f"holds a grasp {off[j]:.2f} rad from the arm's configuration at joint "
+                    f"{j + 1}: guide the arm to the handle first",
+                    source=grasp_file,
+                )
+            if folder is not None and grasp_file != folder / GRASP_FILE:
+                source = str(grasp_file) if grasp_file is not None else "the arm at the start"
+                save_grasp(folder / GRASP_FILE, robot.name, q_grasp, source)
+            self.arm.set_workspace(*workspace_box(options, self._tool(q_grasp)))
+            self.q_grasp = q_grasp[None]
+            self._start_motion()
+        except BaseException:
+            self.arm.close()
+            raise
 
     def _tool(self, q: np.ndarray) -> np.ndarray:
         pos, _, _ = self.kin.forward_and_jacobian(torch.as_tensor(q[None], dtype=torch.float32))
@@ -208,14 +245,29 @@ class FrankaWorlds:
         self.arm.clear_fault()
         self._start_motion()
 
-    def _run_for(self, duration: float) -> bool:
-        """Let the current law act for ``duration`` s of robot time; False if the ticks stop."""
-        target = self.arm.robot_time() + duration
-        return self.arm.wait_until(target, timeout=max(2.0, 20.0 * duration))
+    def _run_for(self, duration: float, start: float | None = None) -> bool:
+        """Let the current law act until ``duration`` s of robot time after ``start`` (now by
+        default); False if the ticks stop."""
+        t0 = self.arm.robot_time() if start is None else start
+        return self.arm.wait_until(t0 + duration, timeout=max(2.0, 20.0 * duration))
+
+    def _hold_law(self, q_ref: np.ndarray, duration: float) -> None:
+        """The reset's impedance toward ``q_ref``, valid for ``duration`` s (and 0.1 s more)."""
+        bias, gain = track_law(q_ref, self._reset_k, self._reset_d)
+        self.arm.write_law(bias[0], gain[0], None, self.arm.robot_time() + duration + 0.1)
+
+    def _fail(self, message: str) -> ResetError:
+        """Hold the arm (no law left pushing) and make the reset's error."""
+        self.arm.set_hold(True)
+        self.arm.set_relaxed(False)
+        self._failed = True
+        self._path = []
+        return ResetError(message)
 
     def _track(self, path: list[np.ndarray]) -> None:
         """Follow ``path`` (joint configurations) with the reset's impedance, at most at
-        ``reset_speed``, in 10 ms segments of the robot's clock."""
+        ``reset_speed``, in 10 ms segments of the robot's clock; a reference more than
+        ``reset_lag`` ahead of the arm (a jammed mechanism) ends it."""
         seg = 0.01
         v = self.options.reset_speed
         prev = path[0]
@@ -224,41 +276,67 @@ class FrankaWorlds:
             steps = max(1, int(np.ceil(span / (v * seg))))
             for i in range(1, steps + 1):
                 q_ref = prev + (q_next - prev) * (i / steps)
-                self.arm.write_law(
-                    *(a[0] for a in track_law(q_ref, self._reset_k, self._reset_d)), None
-                )
+                self._hold_law(q_ref, seg)
                 if not self._run_for(seg):
-                    raise ResetError("the arm stopped answering during the reset")
+                    raise self._fail("the arm stopped answering during the reset")
                 code, joint = self.arm.fault()
                 if code != FAULT_NONE:
                     where = f" at joint {joint + 1}" if joint >= 0 else ""
-                    raise ResetError(f"the reset stopped on a fault: {FAULT_NAMES[code]}{where}")
+                    speed = np.abs(self.arm.state()["dq"]).max()
+                    raise self._fail(
+                        f"the reset stopped on a fault: {FAULT_NAMES[code]}{where} "
+                        f"(fastest joint {speed:.2f} rad/s)"
+                    )
+                lag = np.abs(q_ref - self.arm.state()["q"])
+                if lag.max() > self.options.reset_lag:
+                    j = int(lag.argmax())
+                    raise self._fail(
+                        f"the arm did not follow its path back ({lag[j]:.2f} rad behind at joint "
+                        f"{j + 1}): the mechanism is jammed or the grasp caught"
+                    )
             prev = q_next
+
+    def _return(self, path: list[np.ndarray]) -> None:
+        """From where the arm is along ``path`` to the grasp configuration, the arm's faults
+        cleared (after libfranka's recovery where its loop stopped)."""
+        if self.arm.fault()[0] != FAULT_NONE or not self.arm.ticking(within=0.2):
+            self._recover()
+        st = self.arm.state()
+        # the new law first (where the arm is), then the hold off: nothing stale acts
+        self._hold_law(st["q"], 0.05)
+        self.arm.set_relaxed(True)  # a joint-limit or workspace breach is left on the way back
+        self.arm.clear_fault()
+        self.arm.set_hold(False)
+        self._track([st["q"], *path, self.q_grasp[0]])
+        self.arm.set_relaxed(False)
 
     def reset(self) -> tuple[np.ndarray, np.ndarray]:
         """Back to the grasp configuration along the last roll-out's path, reversed; the arm's
-        ``(q, qd)`` (1, n) there. Raises :class:`ResetError` where it cannot get there."""
-        if self.arm.fault()[0] != FAULT_NONE or not self.arm.ticking(within=0.2):
-            self._recover()
-        self.arm.set_hold(False)
-        self.arm.clear_fault()
-        st = self.arm.state()
-        path = [st["q"], *self._path[::-1], self.q_grasp[0]]
-        self._track(path)
-        bias, gain = track_law(self.q_grasp[0], self._reset_k, self._reset_d)
-        self.arm.write_law(bias[0], gain[0], None)
+        ``(q, qd)`` (1, n) there. Raises :class:`ResetError` where it cannot get there (the
+        arm held, the run stops: ``--resume`` goes on)."""
+        path = self._path[::-1]
+        try:
+            self._return(path)
+        except ResetError as exc:  # once more, straight back from wherever the arm stopped
+            log.warning("reset: %s; trying again straight to the grasp", exc)
+            self._failed = False
+            self.arm.set_hold(True)
+            self._run_for(0.5)
+            self._return([])
+        self._hold_law(self.q_grasp[0], self.options.reset_settle)
         if not self._run_for(self.options.reset_settle):
-            raise ResetError("the arm stopped answering while settling at the grasp")
+            raise self._fail("the arm stopped answering while settling at the grasp")
         st = self.arm.state()
         err = np.abs(st["q"] - self.q_grasp[0])
         if err.max() > self.options.reset_tolerance:
             j = int(err.argmax())
-            raise ResetError(
+            raise self._fail(
                 f"the arm stopped {err[j]:.3f} rad from its grasp configuration at "
                 f"joint {j + 1} after returning along its path: the mechanism did "
                 "not close (an obstacle, a grasp that slipped?)"
             )
-        self._path = []
+        self._path, self._failed = [], False
+        self._next = self.arm.robot_time()
         return st["q"][None].copy(), st["dq"][None].copy()
 
     def step(
@@ -269,8 +347,13 @@ class FrankaWorlds:
         n_steps: int,
         guard: tuple[np.ndarray, np.ndarray] | None,
     ) -> StepState:
-        self.arm.write_law(bias[0], gain[0], guard)
-        ticking = self._run_for(n_steps * self.dt)
+        period = n_steps * self.dt
+        # the outer steps keep their period on the robot's clock (a late step ends sooner);
+        # the law expires two periods after its own: a learner that hangs leaves no push
+        start = max(self._next, self.arm.robot_time() - period)
+        self._next = start + period
+        self.arm.write_law(bias[0], gain[0], guard, self._next + 2 * period)
+        ticking = self._run_for(period, start)
         st = self.arm.state()
         code, _ = self.arm.fault()
         if not ticking and code == FAULT_NONE:
@@ -322,10 +405,10 @@ class FrankaWorlds:
         """Return the arm along the last roll-out's path (the mechanism left shut for whoever
         comes next), stop it; the callback's :meth:`timing` to ``franka_timing.json`` of the
         run folder."""
-        if self._path and self.arm.proc.is_alive():
+        if self._path and not self._failed and self.arm.proc.is_alive():
             try:
                 self.reset()
-            except (ResetError, ArmError) as exc:
+            except (ResetError, ArmError, RuntimeError) as exc:
                 log.warning("the arm did not return to its grasp at the end: %s", exc)
         if self.options.folder is not None and self.arm.proc.is_alive():
             path = Path(self.options.folder) / TIMING_FILE
