@@ -74,7 +74,9 @@ class FrankaOptions:
         reset_stiffness: joint stiffness of a reset as a fraction of each joint's torque limit
             per rad (N m/rad); its damping ``reset_damping`` times the stiffness (s).
         reset_lag: rad: the largest joint error the reset's reference may run ahead of the arm
-            (a jammed mechanism ends the reset instead of a torque that grows to the clip).
+            (a jammed mechanism ends the reset instead of a torque that grows to the clip: at
+            the reset's stiffness 0.3 rad is 60 % of each joint's torque limit; at 0.15 the
+            twin's wrist, turning the door's handle back, tripped it in most resets).
         grasp_tolerance: rad: the largest joint distance between a grasp file and the arm at
             the start (the arm must be at the handle already).
     """
@@ -96,7 +98,7 @@ class FrankaOptions:
     callback_budget: float = 0.0009
     reset_stiffness: float = 2.0
     reset_damping: float = 0.12
-    reset_lag: float = 0.15
+    reset_lag: float = 0.3
     grasp_tolerance: float = 0.1
 
     @property
