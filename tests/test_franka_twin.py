@@ -117,17 +117,20 @@ def test_a_sim_that_dies_mid_run_ends_the_roll_out_as_a_fault(twin: Twin) -> Non
 
 
 @pytest.mark.slow
-def test_the_learner_opens_the_twins_door_by_the_arm_alone(tmp_path) -> None:
-    """One experiment, a few roll-outs, arm-only progress: learned; the twin's door (read
-    here, never by the learner) opened past the target during the run; the grasp and the
-    callback's timing are in the run folder."""
+def test_the_learner_opens_the_twins_drawer_by_the_arm_alone(tmp_path) -> None:
+    """Three experiments, one roll-out each (one cycle: 3 exploring and 3 greedy roll-outs,
+    each from a reset), arm-only progress, the drawer at seed 0: at least one experiment learned
+    (the benchmark's run learned two of these three at roll-out 1,
+    ``benchmarks/franka_twin.py``); the twin's drawer (read here, never by the learner) opened
+    past the target during the run; no fault; the grasp and the callback's timing are in the
+    run folder."""
     import json
 
     from torchdoor.apps.run import run
 
-    setup = _setup()
-    config = load_config(DEFAULT_CONFIG, ["rollout.progress=arm", "learner.rollouts=3"])
-    with Twin("door", free_loopback()) as twin:
+    setup = _setup("drawer")
+    config = load_config(DEFAULT_CONFIG, ["rollout.progress=arm", "learner.rollouts=1"])
+    with Twin("drawer", free_loopback()) as twin:
         peak = {"opening": 0.0}
         done = threading.Event()
 
@@ -138,14 +141,14 @@ def test_the_learner_opens_the_twins_door_by_the_arm_alone(tmp_path) -> None:
         watcher = threading.Thread(target=watch, daemon=True)
         watcher.start()
         try:
-            result = run(setup.task, config, 1, 0, 0, tmp_path / "run", progress=False,
+            result = run(setup.task, config, 3, 0, 0, tmp_path / "run", progress=False,
                          tensorboard=False, robot=setup.robot, backend="franka",
                          backend_options={"host": twin.host, **BUDGET})  # fmt: skip
         finally:
             done.set()
             watcher.join()
     s = result.summary
-    assert s["success_rate"] == 1.0, s
+    assert s["success_rate"] > 0.0, s
     assert s["exploration_faults"] == 0
     assert peak["opening"] >= setup.task.target
     grasp = json.loads((tmp_path / "run" / "grasp.json").read_text())
