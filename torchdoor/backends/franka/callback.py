@@ -99,8 +99,8 @@ class FrictionCompensation:
     ``tau_f = coulomb (a + (1 - |a|) tanh(tau / torque_epsilon)) + viscous qdot`` with
     ``a = tanh(qdot / velocity_epsilon)``: while a joint turns, its Coulomb friction along the
     motion; at rest, along the torque the law commands, so a push breaks the static friction a
-    frictionless simulator does not have (a velocity-only compensation leaves it: a greedy
-    policy whose first push is below ~1 N m per joint never starts). Never during a hold. It
+    frictionless simulator does not have (a velocity-only compensation gives nothing at rest,
+    where a push below ~1 N m per joint is held). Never during a hold. It
     adds to the law's push near rest (up to ``coulomb / torque_epsilon`` times a small torque)
     and partly offsets the arm's damping (the viscous term): it is for an arm whose joints do
     not compensate their own friction — franky-sim's FR3; a real FR3's joint torque control
