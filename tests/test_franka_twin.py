@@ -27,7 +27,7 @@ from torchdoor.rollout.protocol import SimSetup
 from torchdoor.tasks.schema import load_task
 from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
-pytestmark = [pytest.mark.franka, pytest.mark.xdist_group("franka")]
+pytestmark = [pytest.mark.franka, pytest.mark.slow, pytest.mark.xdist_group("franka")]
 BUDGET = {"callback_budget": 0.005}
 
 
