@@ -24,6 +24,7 @@ import yaml
 
 from torchdoor.apps.run import run
 from torchdoor.backends import BACKENDS
+from torchdoor.backends.franka.arm import ArmError
 from torchdoor.backends.pybullet.world import GraspError
 from torchdoor.backends.workers import WorkerError
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
@@ -354,9 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     except WorkerError as exc:
         print(f"error: the simulation failed: {exc}", file=sys.stderr)
         return 1
-    except RuntimeError as exc:  # a real arm: unreachable, died, a reset that failed
-        if type(exc).__name__ not in ("ArmError", "ResetError", "TwinError"):
-            raise
+    except ArmError as exc:  # a real arm: unreachable, died, a reset that failed
         print(f"error: {exc}", file=sys.stderr)
         print("the roll-outs so far are kept: continue with --resume "
               f"{args.resume or logdir}", file=sys.stderr)  # fmt: skip

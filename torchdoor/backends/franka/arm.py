@@ -26,7 +26,8 @@ from torchdoor.interface import FAULT_NONE
 
 
 class ArmError(RuntimeError):
-    """The arm cannot be reached, or its process died; the message says which and why."""
+    """The arm cannot be reached, its process died, a reset failed (``ResetError``) or its
+    twin did not serve (``TwinError``); the message says which and why."""
 
 
 @dataclass(frozen=True)

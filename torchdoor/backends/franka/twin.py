@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from torchdoor.backends.franka.arm import ArmError
 from torchdoor.interface import PhysicsSettings
 from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.tasks.schema import TaskSpec
@@ -236,7 +237,7 @@ def free_loopback(first: int = 100) -> str:
     raise TwinError("no free loopback address for a twin")
 
 
-class TwinError(RuntimeError):
+class TwinError(ArmError):
     """The twin did not start, or died."""
 
 

@@ -43,7 +43,7 @@ GRASP_FILE = "grasp.json"
 TIMING_FILE = "franka_timing.json"
 
 
-class ResetError(RuntimeError):
+class ResetError(ArmError):
     """The arm did not get back to its grasp configuration between roll-outs."""
 
 
