@@ -12,7 +12,7 @@ learner:
   grow_max: 4.0         # ...up to 4x sigma2: a search that finds nothing widens (1 = off)
   restart: widened      # at an experiment's first success its decay starts at the width that found it ("sigma2": at sigma2)
   noise: weights        # one draw per kernel and roll-out (smooth); "time" = per learning sample
-  streams: shared       # one noise generator for all experiments; "per_experiment": experiment e of seed s is the same whatever runs beside it
+  streams: per_experiment  # a noise generator per experiment, seeded by (seed, e): experiment e of seed s is the same whatever runs beside it; "shared" = one for all (the release before)
   h: 10.0               # PI^2 eliteness (dimensionless)
   update: per_step      # PI^2 with cost-to-go; "episodic" = PI^BB
   time_weighting: true

@@ -49,7 +49,7 @@ class LearnerConfig:
             experiments, seeded by the run's seed: experiment e's draws depend on how many run
             beside it) or ``per_experiment`` (a generator per experiment, seeded by the run's
             seed and e: experiment e of seed s draws the same noise whatever runs beside it,
-            so ``--experiments 1`` reruns experiment 0 of any run).
+            so ``--experiments 1`` reruns experiment 0 of any run; the default).
         h: PI² eliteness (dimensionless): exp(-h (S - min S) / (max S - min S)).
         update: ``per_step`` (PI² with cost-to-go) or ``episodic`` (PI^BB on total cost).
         time_weighting: PI²'s (T - k) weighting of the per-step updates.
@@ -125,7 +125,7 @@ class LearnerConfig:
     grow_max: float = 4.0
     restart: Literal["sigma2", "widened"] = "widened"
     noise: Literal["weights", "time"] = "weights"
-    streams: Literal["shared", "per_experiment"] = "shared"
+    streams: Literal["shared", "per_experiment"] = "per_experiment"
     h: float = 10.0
     update: Literal["per_step", "episodic"] = "per_step"
     time_weighting: bool = True
