@@ -42,6 +42,36 @@ def test_registered_ids() -> None:
     for env_id in ENV_IDS.values():
         assert env_id in gym.registry
         assert gym.registry[env_id].max_episode_steps == 120  # 6 s of 50 ms steps
+    from torchdoor.interface import RolloutConfig
+    from torchdoor.registration import MAX_EPISODE_STEPS
+
+    rc = RolloutConfig()
+    assert round(rc.episode_length / rc.outer_dt) == MAX_EPISODE_STEPS
+
+
+def test_import_torchdoor_registers_the_ids() -> None:
+    """A fresh interpreter: ``import torchdoor`` alone registers every shipped task's id (no
+    simulator imported), and a bare id makes an env."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium as gym, torchdoor\n"
+        "ids = sorted(i for i in gym.registry if i.startswith('torchdoor/'))\n"
+        "print(len(ids), 'pybullet' in sys.modules, 'torch' in sys.modules)\n"
+        "env = gym.make('torchdoor/KnobDoor-v0')\n"
+        "print(env.spec.max_episode_steps, env.reset(seed=0)[0].shape)\n"
+        "env.close()\n"
+    )
+    out = (
+        subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+        )
+        .stdout.strip()
+        .splitlines()
+    )
+    assert out[-2] == "7 False False"
+    assert out[-1] == "120 (27,)"
 
 
 def test_make_without_importing_torchdoor_first() -> None:

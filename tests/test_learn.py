@@ -113,7 +113,6 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
         "explore/terminal_cost",
         "explore/sigma2",
         "greedy/success_rate",
-        "per_experiment/e00_terminal_cost",
         "explore/terminal_cost_p90",
     ):
         assert tag in tags
@@ -121,8 +120,20 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     # the learning curves open the Scalars tab (its groups sort by name); effort comes last
     groups = sorted({t.split("/")[0] for t in tags if "/" in t})
     assert groups[:2] == ["explore", "greedy"] and groups[-1] == "policy_effort", groups
-    # one TensorBoard run: the HParams summaries sit in the run's own events (no nested run)
-    assert [p.name for p in out.iterdir() if p.is_dir()] == []
+    # the HParams summaries sit in the run's own events (no nested run for them); the only
+    # nested runs are the experiments', one per experiment (TensorBoard colours lines by run)
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["e00", "e01"]
+    per_run = {}
+    for name in ("e00", "e01"):
+        sub = EventAccumulator(str(out / name))
+        sub.Reload()
+        per_run[name] = sub
+        assert set(sub.Tags()["scalars"]) == {
+            f"per_experiment/{s}"
+            for s in ("terminal_cost", "opening", "time_to_open", "greedy_terminal_cost")
+        }
+        assert len(sub.Scalars("per_experiment/terminal_cost")) == 2
+    assert not any(t.startswith("per_experiment/") for t in tags)  # not in the run's own
     assert set(acc.PluginTagToContent("hparams")) >= {"_hparams_/experiment"}
     # Custom Scalars: a 10-90 % band of the terminal cost, one chart per per-experiment signal
     from tensorboard.plugins.custom_scalar import layout_pb2
@@ -134,8 +145,11 @@ def test_cli_writes_summary_policy_and_events(tmp_path: Path) -> None:
     assert {band.value, band.lower, band.upper} <= set(tags)
     import re
 
-    pattern = charts["terminal_cost"].multiline.tag[0]
-    assert sum(bool(re.search(pattern, t)) for t in tags) == 2  # e00 and e01
+    pattern = charts["terminal_cost"].multiline.tag[0]  # matched in both experiments' runs
+    assert all(
+        sum(bool(re.search(pattern, t)) for t in sub.Tags()["scalars"]) == 1
+        for sub in per_run.values()
+    )
     images = acc.Tags()["images"]
     assert {"Fig. 2 terminal cost", "Fig. 4 learned force profiles"} <= set(images)
     (fig2,) = acc.Images("Fig. 2 terminal cost")

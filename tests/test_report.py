@@ -34,8 +34,11 @@ def test_report_over_two_seeds_writes_table_figure_and_reuses_runs(tmp_path: Pat
     csv_rows = (out / "results.csv").read_text().splitlines()
     assert len(csv_rows) == 3 and csv_rows[0].startswith("task,seed,")
     assert "| door |" in (out / "results.md").read_text()
-    for fig in ("fig2_terminal_cost.png", "fig4_force_profiles.png"):
-        assert (out / fig).stat().st_size > 1000
+    from PIL import Image
+
+    for fig in ("fig_learned_fraction.png", "fig2_terminal_cost.png", "fig4_force_profiles.png"):
+        with Image.open(out / fig) as image:  # readable at its own size, as a learn run's
+            assert image.width >= 800, (fig, image.size)
     # the force columns: the final greedy roll-outs' figures, one value per experiment
     assert "peak force (N)" in table and "time to open (s)" in table
     # the median of both experiments' peak grip force (two values: their mean), from the trials

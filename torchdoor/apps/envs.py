@@ -39,14 +39,14 @@ total cost PI² minimises (up to the sampling of the intermediate cost, 50 ms in
 :data:`torchdoor.interface.FAULT_NAMES`), ``time``, and at the end ``time_to_open``
 and ``episode_cost``.
 
-Registered ids (:func:`register_envs`, called when this module is imported, gymnasium
-installed): one per shipped task, ``torchdoor/Door-v0``, ``torchdoor/SlidingDoor-v0``,
+Registered ids (:func:`torchdoor.registration.register_envs`, called on ``import torchdoor``,
+gymnasium installed): one per shipped task, ``torchdoor/Door-v0``, ``torchdoor/SlidingDoor-v0``,
 ``torchdoor/CabinetDoor-v0``, ``torchdoor/Drawer-v0``, ``torchdoor/Flap-v0``,
 ``torchdoor/KnobDoor-v0``, ``torchdoor/DrawerKnob-v0``, each with ``max_episode_steps`` = one
 episode (120 steps of 50 ms); ``gymnasium.make(id, robot="iiwa")`` plays it on another arm (a
 ``configs/robots`` name or a robot YAML). Gymnasium ≥ 1.0 loads no plugin entry points, so a bare
-``gymnasium.make("torchdoor/Door-v0")`` finds nothing until this module is imported: either
-``import torchdoor.envs`` first, or name the module in the id,
+``gymnasium.make("torchdoor/Door-v0")`` finds nothing until torchdoor is imported: ``import
+torchdoor`` first, or name a module in the id,
 ``gymnasium.make("torchdoor.envs:torchdoor/Door-v0")``, which imports it on demand.
 :func:`make_env` builds one for any task YAML.
 """
@@ -65,6 +65,7 @@ from torchdoor.backends.pybullet.batch import WorldBatch
 from torchdoor.backends.pybullet.world import World
 from torchdoor.costs import CostConfig
 from torchdoor.interface import FAULT_NONE
+from torchdoor.registration import ENV_IDS, register_envs
 from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.rollout.outer_step import OuterStep, safe_torque
 from torchdoor.rollout.protocol import StepState
@@ -79,16 +80,6 @@ except ImportError:  # pragma: no cover - exercised only without the extra
     gym = None  # type: ignore[assignment]
     spaces = None  # type: ignore[assignment]
     HAVE_GYMNASIUM = False
-
-ENV_IDS: dict[str, str] = {
-    "door": "torchdoor/Door-v0",
-    "sliding_door": "torchdoor/SlidingDoor-v0",
-    "cabinet_door": "torchdoor/CabinetDoor-v0",
-    "drawer": "torchdoor/Drawer-v0",
-    "flap": "torchdoor/Flap-v0",
-    "knob_door": "torchdoor/KnobDoor-v0",
-    "drawer_knob": "torchdoor/DrawerKnob-v0",
-}
 
 
 def observation_names(n_joints: int) -> tuple[str, ...]:
@@ -376,31 +367,6 @@ class DoorEnv(_EnvBase):
 def make_env(task_yaml_path: str | Path | TaskSpec, **kwargs: Any) -> DoorEnv:
     """A :class:`DoorEnv` for any task YAML (or built-in task name); kwargs go to DoorEnv."""
     return DoorEnv(task_yaml_path, **kwargs)
-
-
-def register_envs() -> list[str]:
-    """Register the built-in tasks with gymnasium (idempotent); returns the ids.
-
-    Without gymnasium installed this does nothing and returns an empty list.
-    """
-    if not HAVE_GYMNASIUM:
-        return []
-    from torchdoor.interface import RolloutConfig
-
-    rc = RolloutConfig()
-    steps = round(rc.episode_length / rc.outer_dt)  # the env truncates there itself, too
-    registered = []
-    for name, env_id in ENV_IDS.items():
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id,
-                entry_point="torchdoor.apps.envs:DoorEnv",
-                kwargs={"task": name},
-                max_episode_steps=steps,
-                disable_env_checker=False,
-            )
-        registered.append(env_id)
-    return registered
 
 
 register_envs()

@@ -365,7 +365,11 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     print(format_table(result.summary))
     print(f"logs, summary.json and policy.pt in {result.logdir}")
-    print(f"watch it with: tensorboard --logdir {result.logdir}")
+    # TensorBoard names a run by its folder below --logdir: the parent names this one
+    # after its folder (pointed at the run folder itself, it would be ".")
+    name = result.logdir.name
+    print(f"watch it with: tensorboard --logdir {result.logdir.parent} "
+          f"(this run: {name}; its experiments: {name}/eNN)")  # fmt: skip
     return 0
 
 

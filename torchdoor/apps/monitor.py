@@ -30,18 +30,22 @@ FIG4_TAG = "Fig. 4 learned force profiles"
 SUCCESS_TAG = "greedy success per experiment"
 
 
-def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
+def log_cycle(
+    writer: SummaryWriter, rec: CycleRecord, per_experiment: ExperimentWriters | None = None
+) -> None:
     """Scalars of one learning cycle, step = roll-out count (1-based).
 
     Groups, in TensorBoard's (alphabetical) order, the learning curves first: ``explore/*`` and
     ``greedy/*`` (means over experiments; the terminal cost also as 10th/50th/90th percentiles
-    and as a histogram over experiments), ``per_experiment/*`` (``eNN_<signal>``, one card per
-    experiment; each experiment's 0/1 greedy success is the image :func:`success_figure`, not a
-    scalar), then ``policy_effort/*`` (the wrench figures of :mod:`torchdoor.effort`, median
-    over experiments of the exploring roll-outs, median and 90th percentile of the greedy ones).
+    and as a histogram over experiments), then ``policy_effort/*`` (the wrench figures of
+    :mod:`torchdoor.effort`, median over experiments of the exploring roll-outs, median and
+    90th percentile of the greedy ones). ``per_experiment``: the writers of
+    :class:`ExperimentWriters`; each gets its experiment's ``per_experiment/<signal>``
+    (:data:`PER_EXPERIMENT`), so TensorBoard draws one chart per signal with one colour per
+    experiment (it colours by run). Each experiment's 0/1 greedy success is the image
+    :func:`success_figure`, not a scalar.
     """
     step = rec.index + 1
-    E = rec.terminal_cost.shape[0]
     cost = rec.terminal_cost.float()
     writer.add_scalar("explore/terminal_cost", cost.mean().item(), step)
     for q in (10, 50, 90):
@@ -59,11 +63,9 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
             writer.add_scalar(
                 f"policy_effort/explore_{name}_median", rec.effort[name].median().item(), step
             )
-    for e in range(E):
-        tag = f"per_experiment/e{e:02d}"
-        writer.add_scalar(f"{tag}_terminal_cost", rec.terminal_cost[e].item(), step)
-        writer.add_scalar(f"{tag}_opening", rec.opening[e].item(), step)
-        writer.add_scalar(f"{tag}_time_to_open", rec.time_to_open[e].item(), step)
+    if per_experiment is not None:
+        per_experiment.log(step, terminal_cost=rec.terminal_cost, opening=rec.opening,
+                           time_to_open=rec.time_to_open)  # fmt: skip
     if rec.greedy is not None:
         g = rec.greedy
         writer.add_scalar("greedy/success_rate", g["success"].float().mean().item(), step)
@@ -79,24 +81,48 @@ def log_cycle(writer: SummaryWriter, rec: CycleRecord) -> None:
                 writer.add_scalar(
                     f"policy_effort/greedy_{name}_p90", g[name].float().quantile(0.9).item(), step
                 )
-        for e in range(E):
-            tag = f"per_experiment/e{e:02d}"
-            writer.add_scalar(f"{tag}_greedy_terminal_cost", g["terminal_cost"][e].item(), step)
+        if per_experiment is not None:
+            per_experiment.log(step, greedy_terminal_cost=g["terminal_cost"])
 
 
 PER_EXPERIMENT = ("terminal_cost", "opening", "time_to_open", "greedy_terminal_cost")
 
 
+class ExperimentWriters:
+    """One TensorBoard run per experiment, ``RUN/eNN`` (E writers), holding only
+    ``per_experiment/<signal>``: TensorBoard colours a chart's lines by run, so each experiment
+    gets its own colour on every per-experiment chart (tags ``eNN_<signal>`` inside one run would
+    all be drawn in the run's one colour). With ``tensorboard --logdir`` the run's parent folder
+    they are listed as ``<run>/e00``, … under the run; the run-name filter (``e\\d+$``) hides
+    them. ``purge_step``: as :class:`SummaryWriter`'s, for ``--resume``."""
+
+    def __init__(self, logdir: Path, experiments: int, purge_step: int | None = None) -> None:
+        self.writers = [
+            SummaryWriter(str(logdir / f"e{e:02d}"), purge_step=purge_step)
+            for e in range(experiments)
+        ]
+
+    def log(self, step: int, **signals: Tensor) -> None:
+        """Write ``signals`` (name -> (E,)) as ``per_experiment/<name>`` of each experiment."""
+        for name, values in signals.items():
+            for writer, value in zip(self.writers, values.tolist(), strict=True):
+                writer.add_scalar(f"per_experiment/{name}", value, step)
+
+    def close(self) -> None:
+        for writer in self.writers:
+            writer.close()
+
+
 def log_layout(writer: SummaryWriter) -> None:
     """TensorBoard's Custom Scalars tab for :func:`log_cycle`'s tags: the terminal cost over
     experiments as a 10–90 % band around the median, and each per-experiment signal of every
-    experiment on one chart (a compact view of the ``per_experiment/eNN_*`` cards)."""
+    experiment on one chart (the runs of :class:`ExperimentWriters`, one colour each)."""
     band = ["explore/terminal_cost_p50", "explore/terminal_cost_p10", "explore/terminal_cost_p90"]
     writer.add_custom_scalars(
         {
             "explore": {"terminal cost over experiments (median, 10-90 %)": ["Margin", band]},
             "per experiment": {
-                name: ["Multiline", [rf"per_experiment/e\d+_{name}$"]] for name in PER_EXPERIMENT
+                name: ["Multiline", [rf"^per_experiment/{name}$"]] for name in PER_EXPERIMENT
             },
         }
     )
@@ -173,7 +199,7 @@ def cost_figure(history: list[CycleRecord], title: str) -> plt.Figure:
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
     draw_costs(ax, costs, gx, torch.stack(greedy) if greedy else None, title)
     ax.set_ylabel("terminal cost")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -93,6 +93,8 @@ def task_rows(
     return rows
 
 
+FIGURE_WIDTH = 8.4  # inches at the figures' 120 dpi: at least 1008 px wide, as a learn run's
+LEGEND_PT = 10  # legends and labels readable at the figure's own size
 MAX_CURVES = 12  # tasks drawn one by one in the figures; more are pooled (or left out of Fig. 2/4)
 EFFORT_COLUMNS = ("peak_force", "rms_force", "force_rate", "time_to_open")
 
@@ -153,8 +155,8 @@ def learned_fraction_figure(
     summaries: dict[tuple[str, str], list[dict[str, Any]]], R: int, path: Path
 ) -> None:
     robots = {robot for robot, _ in summaries}
-    fig, axes = plt.subplots(1, len(robots), figsize=(6.0 * len(robots), 3.6), squeeze=False,
-                             sharey=True)  # fmt: skip
+    width = max(FIGURE_WIDTH, 6.0 * len(robots))
+    fig, axes = plt.subplots(1, len(robots), figsize=(width, 4.2), squeeze=False, sharey=True)
     x = list(range(0, R + 1))
     order = sorted(robots, key=lambda r: (r != DEFAULT_ROBOT, r))
     for ax, robot in zip(axes[0], order, strict=True):
@@ -179,11 +181,11 @@ def _learned_fraction(ax: plt.Axes, summaries: dict[str, list[dict[str, Any]]], 
         if v > R:
             continue
         ax.axvline(v, color="grey", ls=":", lw=1)
-        ax.text(v + 0.1, 0.02, label, color="grey", fontsize=7, rotation=90)
+        ax.text(v + 0.1, 0.02, label, color="grey", fontsize=LEGEND_PT, rotation=90)
     ax.set_xlabel("roll-outs")
     ax.set_ylim(0, 1.02)
     ax.set_xlim(0, R)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=LEGEND_PT, loc="lower right")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -355,7 +357,10 @@ def paper_figures(results: list[TrialResult], config: Config, out: Path) -> None
     with_costs = [r for r in results if r.summary.get("terminal_cost")]
     if with_costs:
         fig, axes = plt.subplots(
-            1, len(with_costs), figsize=(3.2 * len(with_costs), 2.8), squeeze=False
+            1,
+            len(with_costs),
+            figsize=(max(FIGURE_WIDTH, 4.2 * len(with_costs)), 3.6),
+            squeeze=False,
         )
         for ax, r in zip(axes[0], with_costs, strict=True):
             s = r.summary
@@ -368,7 +373,7 @@ def paper_figures(results: list[TrialResult], config: Config, out: Path) -> None
                 r.trial.task_name,
             )
         axes[0][0].set_ylabel("terminal cost")
-        axes[0][0].legend(fontsize=6)
+        axes[0][0].legend(fontsize=LEGEND_PT)
         fig.tight_layout()
         fig.savefig(out / "fig2_terminal_cost.png", dpi=120)
         plt.close(fig)
@@ -377,7 +382,8 @@ def paper_figures(results: list[TrialResult], config: Config, out: Path) -> None
     if not policies:
         return
     n, D = len(policies), max(w.shape[1] for _, w in policies)
-    fig, axes = plt.subplots(D, n, figsize=(3.2 * n, 1.8 * D + 0.4), squeeze=False, sharex=True)
+    size = (max(FIGURE_WIDTH, 4.2 * n), 2.0 * D + 0.6)
+    fig, axes = plt.subplots(D, n, figsize=size, squeeze=False, sharex=True)
     for j, (trial, w) in enumerate(policies):
         column = [axes[d][j] for d in range(D)]
         monitor.draw_forces(

@@ -324,7 +324,7 @@ def _write_run_files(
 
 
 def _cycle_callbacks(
-    learner: Learner, task: TaskSpec, config: Config, writer: Any, bar: Any
+    learner: Learner, task: TaskSpec, config: Config, writer: Any, per_experiment: Any, bar: Any
 ) -> list[Callable[[CycleRecord], None]]:
     """What happens after each learning cycle: TensorBoard scalars (and figures every
     ``monitor.FIGURE_EVERY`` roll-outs), fault warnings, and the progress bar."""
@@ -332,7 +332,7 @@ def _cycle_callbacks(
 
     def log_cycle(rec: CycleRecord) -> None:
         if writer is not None:
-            monitor.log_cycle(writer, rec)
+            monitor.log_cycle(writer, rec, per_experiment)
             if (rec.index + 1) % monitor.FIGURE_EVERY == 0:  # figures while it learns
                 monitor.log_figures(
                     writer, learner, config.rollout.episode_length, task.name, rec.index + 1
@@ -466,15 +466,15 @@ def _run_held(
     )
     _write_run_files(logdir, task, config, experiments, workers, seed, robot, backend,
                      backend_options)  # fmt: skip
-    writer = None
+    writer = per_experiment = None
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter
 
         from torchdoor.apps import monitor
 
-        writer = SummaryWriter(
-            str(logdir), purge_step=learner.rollout_index + 1 if resume else None
-        )
+        purge = learner.rollout_index + 1 if resume else None
+        writer = SummaryWriter(str(logdir), purge_step=purge)
+        per_experiment = monitor.ExperimentWriters(logdir, experiments, purge)
         monitor.log_layout(writer)
     setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy, robot)
     engine.check_reach(setup)  # an unreachable handle fails here, in one clear line
@@ -496,7 +496,7 @@ def _run_held(
                 bar = tqdm(
                     total=total, initial=learner.rollout_index, desc=task.name, unit="roll-out"
                 )
-            log_cycle, show = _cycle_callbacks(learner, task, config, writer, bar)
+            log_cycle, show = _cycle_callbacks(learner, task, config, writer, per_experiment, bar)
             learner.learn(sim, total, on_cycle=[log_cycle, lambda _: ckpt.save(), show])
     except (KeyboardInterrupt, _InterruptedError) as exc:
         interrupted = str(exc) or "SIGINT"
@@ -505,6 +505,8 @@ def _run_held(
             bar.close()
         if simulator is None:
             sim.close()
+        if per_experiment is not None:
+            per_experiment.close()
     if interrupted is not None:
         if writer is not None:
             writer.close()
