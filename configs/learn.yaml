@@ -31,6 +31,8 @@ learner:
   refine: shrink        # a working policy's next candidate: itself, its wrench scaled by refine_shrink ("pi2": the PI² update, the release before)
   refine_shrink: 0.85   # the first factor of "shrink": squared after an accepted try (at least 0.5), its square root after a refused one
   refine_max_time: 4.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
+  library: none         # a policy library to start from: none (the paper's method), default, default:<robot> or a folder
+  library_tries: 2      # first exploration roll-outs that play library entries while nothing opened (each counts)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

@@ -22,6 +22,7 @@ from typing import Any
 import torch
 import yaml
 
+from torchdoor.apps.library import LIBRARY_HELP
 from torchdoor.apps.run import run
 from torchdoor.backends import BACKENDS
 from torchdoor.backends.franka.arm import ArmError
@@ -31,6 +32,7 @@ from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
 from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
 from torchdoor.stats import markdown_table
 from torchdoor.tasks.schema import TaskSpec, load_task, task_path
+from torchdoor.training.library import library_setting
 from torchdoor.training.settings import (
     DEFAULT_CONFIG,
     Config,
@@ -126,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a setting, e.g. --set learner.sigma2=30 (repeatable)",
     )
+    p.add_argument("--library", default=None, metavar="DIR", help=LIBRARY_HELP)
     p.add_argument(
         "--resume", type=Path, default=None, metavar="DIR", help="continue an interrupted run"
     )
@@ -238,6 +241,8 @@ def _dry_run(
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.library is not None:
+        args.overrides.append(f"learner.library={library_setting(args.library)}")
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
     # the learner's tensors are small (E x D x M): intra-op threads would only contend with the
     # simulation workers for the cores (RolloutPlan.select: 0.06 ms with one, 16 ms with two

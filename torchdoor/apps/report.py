@@ -46,12 +46,14 @@ import torch
 from matplotlib.ticker import MaxNLocator
 
 from torchdoor.apps import monitor
+from torchdoor.apps.library import LIBRARY_HELP
 from torchdoor.apps.trials import Trial, TrialResult, aggregate, execute, plan_trials, write_csv
 from torchdoor.backends import BACKENDS
 from torchdoor.config import ConfigError
 from torchdoor.robots import DEFAULT_ROBOT
 from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
 from torchdoor.storage import load_tensors
+from torchdoor.training.library import library_setting
 from torchdoor.training.settings import DEFAULT_CONFIG, Config
 
 PAPER = {"drawer": ("100 %", 10.0)}
@@ -226,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="a setting for every trial (repeatable), e.g. learner.sigma2=30",
     )
+    p.add_argument("--library", default=None, metavar="DIR", help=LIBRARY_HELP)
     p.add_argument("--out", type=Path, default=Path("reports"),
                    help="the report's folder: tables, figures, trials/ [reports]")  # fmt: skip
     p.add_argument("--address", default=None, help="run the trials on this Ray cluster")
@@ -238,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         "learned-fraction figure beside it), e.g. docs/results.md",
     )
     args = p.parse_args(argv)
+    if args.library is not None:
+        args.overrides.append(f"learner.library={library_setting(args.library)}")
     torch.set_num_threads(1)  # the learner's small tensors, the cores to the workers (learn.main)
     try:
         if args.experiments < 1 or args.rollouts < 1 or args.workers < 0:

@@ -109,6 +109,26 @@ def summarize(
         "final_greedy_effort": effort,
         "effort_units": {**UNITS, "time_to_open": "s"},
         "wall_time_s": round(wall_time, 3),
+        **_library_fields(learner),
+    }
+
+
+def _library_fields(learner: Learner) -> dict[str, Any]:
+    """``library``: the entries tried, in order; ``library_entry``: per experiment, the entry
+    whose roll-out first opened the mechanism (its working policy came from it), or None
+    (learned by exploration). Nothing where the run had no library."""
+    if learner.prior is None:
+        return {}
+    tries = min(learner.cfg.learner.library_tries, len(learner.prior_names))
+    return {
+        "library": {
+            "path": learner.cfg.learner.library,
+            "entries": len(learner.prior_names),
+            "tried": learner.prior_names[:tries],
+        },
+        "library_entry": [
+            learner.prior_names[k] if k >= 0 else None for k in learner.library_source.tolist()
+        ],
     }
 
 
@@ -282,9 +302,15 @@ def _start_learner(
     task: TaskSpec, config: Config, experiments: int, seed: int, ckpt_path: Path, resume: bool
 ) -> tuple[Learner, float]:
     """A fresh learner, or the one saved in ``ckpt_path`` (``resume``); and its wall time so far."""
-    learner = Learner(
-        config, task.target, experiments, n_dims=6 if task.learn_torques else 3, seed=seed
-    )
+    dims = 6 if task.learn_torques else 3
+    prior, names = None, []
+    if config.learner.library != "none":
+        from torchdoor.training.library import Library, prior_weights
+
+        library = Library.load(config.learner.library)
+        prior, names = prior_weights(library, task, dims, config.policy.n_kernels)
+    learner = Learner(config, task.target, experiments, n_dims=dims, seed=seed, prior=prior)
+    learner.prior_names = names
     if not resume:
         return learner, 0.0
     if not ckpt_path.is_file():
@@ -399,6 +425,16 @@ def _write_results(
         if summary["mean_rollouts_to_learn"] is not None:
             metrics["hparam/mean_rollouts_to_learn"] = summary["mean_rollouts_to_learn"]
         monitor.log_hparams(writer, flat, metrics, learner.rollout_index)
+        if "library_entry" in summary:  # which entry each experiment's working policy is from
+            rows = [f"| e{e:02d} | {name or 'none (explored)'} |"
+                    for e, name in enumerate(summary["library_entry"])]  # fmt: skip
+            tried = ", ".join(summary["library"]["tried"]) or "none"
+            writer.add_text(
+                "library",
+                f"library {summary['library']['path']}, tried: {tried}\n\n"
+                "| experiment | first opened by |\n|---|---|\n" + "\n".join(rows),
+                learner.rollout_index,
+            )
 
 
 def run(

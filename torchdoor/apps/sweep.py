@@ -49,6 +49,7 @@ import sys
 import time
 from pathlib import Path
 
+from torchdoor.apps.library import LIBRARY_HELP
 from torchdoor.apps.trials import (
     TrialResult,
     aggregate,
@@ -60,6 +61,7 @@ from torchdoor.apps.trials import (
 )
 from torchdoor.backends import BACKENDS
 from torchdoor.config import ConfigError
+from torchdoor.training.library import library_setting
 
 
 # ---------------------------------------------------------------------------- CLI
@@ -84,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--set", dest="fixed", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting every trial shares (repeatable)")  # fmt: skip
+    p.add_argument("--library", default=None, metavar="DIR", help=LIBRARY_HELP)
     p.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     p.add_argument(
         "--backend",
@@ -136,6 +139,8 @@ def _search(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.library is not None:
+        args.fixed.append(f"learner.library={library_setting(args.library)}")
     import torch
 
     # trials run here: the learner's tensors are small, intra-op threads would only contend

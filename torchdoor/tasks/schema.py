@@ -262,3 +262,15 @@ def approach_axis(task: TaskSpec) -> np.ndarray:
     """The grasp's approach axis (3,), unit, base frame: the normal into the mechanism's face."""
     z = yaw_matrix(task) @ np.asarray(task.grasp.approach, dtype=float)
     return z / np.linalg.norm(z)
+
+
+def grasp_frame(task: TaskSpec) -> np.ndarray:
+    """The tool's orientation at the grasp (3, 3), base frame: columns the tool's x, y and z
+    axes (z the approach axis, x the task's ``tool_x`` hint made orthogonal to it). What a
+    robot knows once it holds the handle, whatever the mechanism behind it."""
+    z = approach_axis(task)
+    x = yaw_matrix(task) @ np.asarray(task.grasp.tool_x, dtype=float)
+    x -= z * (x @ z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=1)

@@ -82,12 +82,29 @@ class Learner:
         n_experiments: E.
         n_dims: D, 3 (forces) or 6 (forces and torques).
         seed: seed of the learner's generator (all exploration noise comes from it).
+        prior: library entries (L, D, M), base frame, N (and N m), in the order they are tried
+            (:func:`torchdoor.training.library.prior_weights`): exploration roll-out
+            k < ``library_tries`` of an experiment that has opened nothing plays entry k
+            instead of a noisy sample.
+            ``None``: the paper's method, from zero.
     """
 
     def __init__(
-        self, config: Config, target: float, n_experiments: int, n_dims: int = 3, seed: int = 0
+        self,
+        config: Config,
+        target: float,
+        n_experiments: int,
+        n_dims: int = 3,
+        seed: int = 0,
+        prior: Tensor | None = None,
     ) -> None:
         self.cfg = config
+        # library entries (L, D, M) base frame, in the order they are tried (torchdoor.library)
+        self.prior = prior
+        self.prior_names: list[str] = []  # the entries' names, set by whoever loaded them
+        # per experiment: the entry whose roll-out first opened the mechanism (-1: none)
+        self.library_source = torch.full((n_experiments,), -1, dtype=torch.long)
+        self._library_rows: Tensor | None = None  # rows of the current plan playing an entry
         self.target = target
         self.E = n_experiments
         self.D = n_dims
@@ -188,12 +205,28 @@ class Learner:
                 ratio = math.sqrt(self.cfg.learner.sigma2_torque / self.cfg.learner.sigma2)
                 wn[:, 3:] *= ratio
                 tn[:, 3:] *= ratio
+        self._library_rows = None
+        if not greedy and self._library_entry() is not None:
+            # an experiment that has opened nothing plays library entry k: its noise is the
+            # offset from its weights to the entry, so the sample is the entry itself
+            rows = self.found_at < 0
+            entry = self.prior[self._library_entry()]  # type: ignore[index]
+            wn = torch.where(rows.view(-1, 1, 1), entry - self.weights, wn)
+            tn = torch.where(rows.view(-1, 1, 1), torch.zeros_like(tn), tn)
+            self._library_rows = rows
         alone = None
         if not greedy and not self.cfg.learner.refine_with_controller:
             alone = self.has_incumbent.clone()  # a policy that works refines on its own
         return dataclasses.replace(
             self._greedy_plan(), time_noise=tn, weight_noise=wn, greedy=greedy, policy_only=alone
         )
+
+    def _library_entry(self) -> int | None:
+        """The library entry the next exploration roll-out plays, or None."""
+        if self.prior is None:
+            return None
+        k = self.rollout_index
+        return k if k < min(self.cfg.learner.library_tries, len(self.prior)) else None
 
     def _greedy_plan(self) -> RolloutPlan:
         """The current weights with the sampler's phase tables, no noise (a fresh copy)."""
@@ -381,6 +414,9 @@ class Learner:
         )
         new = self.pi2.update(self.sampler, self.features)
         found = self._stored_successes().any(-1)
+        if self._library_rows is not None:  # first opened by a library entry's roll-out
+            now = self._library_rows & (self.found_at < 0) & found
+            self.library_source = torch.where(now, self.rollout_index, self.library_source)
         self.found_at = torch.where(
             (self.found_at < 0) & found, self.rollout_index + 1, self.found_at
         )
@@ -543,6 +579,7 @@ class Learner:
             ),
             "found_at": self.found_at.clone(),
             "refine_scale": self.refine_scale.clone(),
+            "library_source": self.library_source.clone(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -559,6 +596,8 @@ class Learner:
             self.found_at = state["found_at"].clone()
             if "refine_scale" in state:  # (a release before ``refine`` starts afresh)
                 self.refine_scale = state["refine_scale"].clone()
+            if "library_source" in state:
+                self.library_source = state["library_source"].clone()
             kept = state.get("incumbent_result")
             if kept is not None and set(kept) != set(RolloutResult.__dataclass_fields__):
                 kept = None  # an older release's record: re-run (a roll-out is deterministic)

@@ -114,6 +114,12 @@ class LearnerConfig:
         refine_shrink: the first scale factor of ``refine: shrink`` (dimensionless, in (0, 1)).
         refine_max_time: time (s) within which a shrunk candidate must open the mechanism to
             be accepted (0: within the episode).
+        library: a policy library to start from (:mod:`torchdoor.training.library`): ``none`` (the
+            paper's method, from zero), ``default`` (the shipped LWR4 library),
+            ``default:<robot>`` or a library folder.
+        library_tries: how many of an experiment's first exploration roll-outs play library
+            entries (in :func:`torchdoor.training.library.rank` order) while it has not opened the
+            mechanism; each counts as a roll-out.
     """
 
     rollouts: int = 20
@@ -144,9 +150,13 @@ class LearnerConfig:
     refine: Literal["pi2", "shrink"] = "shrink"
     refine_shrink: float = 0.85
     refine_max_time: float = 4.0
+    library: str = "none"
+    library_tries: int = 2
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
+        require(self.library_tries >= 0, "library_tries", "must be >= 0")
+        require(bool(self.library.strip()), "library", "must be none, default or a folder")
         require(self.sigma2 >= 0, "sigma2", "must be >= 0")
         require(self.sigma2_torque >= 0, "sigma2_torque", "must be >= 0")
         require(0 < self.decay <= 1, "decay", "must be in (0, 1]")

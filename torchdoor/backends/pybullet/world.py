@@ -26,7 +26,7 @@ from torchdoor.backends.pybullet.mechanism import (
 from torchdoor.interface import PhysicsSettings, RolloutConfig  # PhysicsSettings re-exported
 from torchdoor.robots import RobotSpec, load_robot
 from torchdoor.rollout.outer_step import inner_loop_law
-from torchdoor.tasks.schema import TaskSpec, approach_axis, yaw_matrix
+from torchdoor.tasks.schema import TaskSpec, grasp_frame
 
 _SEARCHED: dict[tuple, tuple[np.ndarray, grasp.GraspMargin]] = {}
 """Grasps found by the seed search of :meth:`World.find_grasp`, per (task, robot, margin,
@@ -40,13 +40,7 @@ class GraspError(RuntimeError):
 
 def _tool_orientation(task: TaskSpec) -> list[float]:
     """Target tool orientation (xyzw, base frame) from the task's approach and tool_x axes."""
-    rot = yaw_matrix(task)
-    z = approach_axis(task)
-    x = rot @ np.asarray(task.grasp.tool_x, dtype=float)
-    x -= z * (x @ z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m = np.stack([x, y, z], axis=1)
+    m = grasp_frame(task)
     # rotation matrix -> quaternion (xyzw)
     w = math.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
     if w > 1e-6:

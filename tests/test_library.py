@@ -1,0 +1,142 @@
+"""The policy library (:mod:`torchdoor.training.library`, ``python -m torchdoor.library``):
+the grasp frame, the order of tries, learning that starts from it, and its command line."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from torchdoor.apps.learn import main as learn
+from torchdoor.apps.library import main as library_cli
+from torchdoor.tasks.schema import grasp_frame, load_task
+from torchdoor.training.algorithm import Learner
+from torchdoor.training.library import (
+    Library,
+    LibraryEntry,
+    _facility_order,
+    library_setting,
+    prior_weights,
+    rank,
+    to_base_frame,
+    to_grasp_frame,
+)
+from torchdoor.training.settings import Config, LearnerConfig
+
+
+def _entry(
+    name: str, weights: torch.Tensor, gravity=(1.0, 0.0, 0.0), task: str = "t"
+) -> LibraryEntry:
+    return LibraryEntry(name=name, task="t", robot="lwr4", backend="pybullet", seed=0,
+                        experiment=0, gravity=list(gravity), n_kernels=weights.shape[-1],
+                        episode_length=6.0, rollouts_to_learn=[1], source="-",
+                        weights=weights)  # fmt: skip
+
+
+def test_grasp_frame_is_a_rotation_with_the_approach_as_z() -> None:
+    for name in ("door", "drawer", "flap", "knob_door"):
+        task = load_task(name)
+        R = grasp_frame(task)
+        assert pytest.approx(torch.eye(3).numpy(), abs=1e-12) == R.T @ R
+        assert abs(float(torch.det(torch.as_tensor(R))) - 1.0) < 1e-12
+
+
+def test_the_grasp_frame_turns_with_the_mechanism() -> None:
+    """Closed form: a mechanism turned by 90 deg about the base z has its grasp frame turned by
+    90 deg, so a profile stored in the grasp frame comes back turned with it (x -> y)."""
+    door = load_task("door")
+    turned = dataclasses.replace(door, yaw_deg=door.yaw_deg + 90.0)
+    w = torch.randn(6, 10, generator=torch.Generator().manual_seed(0))
+    g = to_grasp_frame(w, door)
+    back = to_base_frame(g, turned, 6)
+    yaw = torch.tensor([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    assert torch.allclose(back[:3], yaw @ w[:3], atol=1e-5)
+    assert torch.allclose(back[3:], yaw @ w[3:], atol=1e-5)  # torques turn alike
+    assert torch.allclose(to_base_frame(g, door, 6), w, atol=1e-5)  # and back, same task
+    # a force-only task takes an entry's forces alone; a torque task pads a force-only entry
+    assert torch.allclose(to_base_frame(g, door, 3), w[:3], atol=1e-5)
+    padded = to_base_frame(g[:3], door, 6)
+    assert torch.equal(padded[3:], torch.zeros(3, 10))
+
+
+def test_facility_order_takes_the_typical_profile_first() -> None:
+    a = torch.tensor([1.0, 0.0, 0.0])
+    x = torch.stack([torch.tensor([0.0, 1.0, 0.0]), a, a + 0.05, a - torch.tensor([0, 0.05, 0])])
+    order = _facility_order(x)
+    assert order[0] in (1, 2, 3)  # one of the three alike
+    assert 0 in order[:2]  # then the odd one out: it adds the most coverage
+
+
+def test_rank_puts_the_closest_grasp_first() -> None:
+    door = load_task("door")  # gravity along the tool's x at this grasp
+    w = torch.ones(3, 10)
+    lib = Library([_entry("far", w, gravity=(0.0, 1.0, 0.0)), _entry("near", -w)])
+    assert [lib.entries[i].name for i in rank(lib, door)] == ["near", "far"]
+
+
+def test_the_learner_plays_entries_while_nothing_opened() -> None:
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=2))
+    prior = torch.randn(3, 3, 10, generator=torch.Generator().manual_seed(1))
+    learner = Learner(cfg, 0.3, 4, seed=0, prior=prior)
+    plan = learner.plan()
+    assert torch.allclose(plan.weights + plan.weight_noise, prior[0].expand(4, 3, 10))
+    assert torch.equal(plan.time_noise, torch.zeros_like(plan.time_noise))
+    # greedy plans are never replaced; without a prior nothing changes
+    assert torch.equal(learner.plan(greedy=True).weight_noise, torch.zeros(4, 3, 10))
+    plain = Learner(Config(), 0.3, 4, seed=0)
+    assert not torch.allclose(plain.plan().weight_noise, prior[0] - plain.weights)
+    learner.rollout_index = 2  # past library_tries: exploration noise as without a library
+    explore = learner.plan()
+    assert not torch.allclose(explore.weights + explore.weight_noise, prior[2].expand(4, 3, 10))
+
+
+def test_library_setting_makes_folders_absolute(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert library_setting("none") == "none" and library_setting("default:iiwa") == "default:iiwa"
+    assert library_setting("lib") == str(tmp_path / "lib")
+
+
+def test_a_library_of_the_task_itself_opens_it_in_one_rollout(tmp_path: Path) -> None:
+    """End to end: a run of the door, its library, and a new run of the door that starts from
+    it: every experiment learned after its first roll-out, the entry named as its source; a
+    kernel count that differs is refused."""
+    src = tmp_path / "door"
+    common = ["--workers", "0", "--no-progress", "--seed", "1"]
+    assert learn(["--experiments", "2", "--rollouts", "4", "--logdir", str(src), *common]) == 0
+    lib = tmp_path / "lib"
+    assert library_cli(["add", str(tmp_path), "--out", str(lib)]) == 0
+    index = json.loads((lib / "library.json").read_text())
+    assert [e["name"] for e in index["entries"]] == ["door-lwr4-s1"]
+    out = tmp_path / "again"
+    args = ["--experiments", "3", "--rollouts", "2", "--logdir", str(out), "--library", str(lib)]
+    assert learn([*args, *common]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["rollouts_to_learn"] == [1, 1, 1]
+    assert s["library_entry"] == ["door-lwr4-s1"] * 3
+    assert s["library"]["tried"] == ["door-lwr4-s1"]
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(out))
+    acc.Reload()
+    assert "library/text_summary" in acc.Tags()["tensors"]
+    # a library for another policy size is refused, naming the entry
+    loaded = Library.load(lib)
+    with pytest.raises(Exception, match="kernels"):
+        prior_weights(loaded, load_task("door"), 3, 12)
+    # the leave-one-out builder: nothing left once the door is excluded
+    assert library_cli(["add", str(src), "--out", str(tmp_path / "none"),
+                        "--exclude-task", "door"]) == 0  # fmt: skip
+    assert len(Library.load(tmp_path / "none")) == 0
+
+
+def test_bad_library_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    nowhere = str(tmp_path / "nowhere")
+    code = learn(["--experiments", "1", "--rollouts", "1", "--workers", "0", "--no-progress",
+                  "--logdir", str(tmp_path / "r"), "--library", nowhere])  # fmt: skip
+    assert code == 2
+    assert "not a torchdoor policy library" in capsys.readouterr().err
+    assert library_cli(["add", str(tmp_path / "nothing"), "--out", str(tmp_path / "l")]) == 2
+    assert "no such run folder" in capsys.readouterr().err
