@@ -33,6 +33,7 @@ learner:
   refine_max_time: 4.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
   library: none         # a policy library to start from: none (the paper's method), default, default:<robot> or a folder
   library_tries: 2      # first exploration roll-outs that play library entries while nothing opened (each counts)
+  library_noise: false  # a library roll-out plays its entry alone (true: plus the roll-out's exploration noise)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

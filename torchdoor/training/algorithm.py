@@ -209,10 +209,14 @@ class Learner:
         if not greedy and self._library_entry() is not None:
             # an experiment that has opened nothing plays library entry k: its noise is the
             # offset from its weights to the entry, so the sample is the entry itself
+            # (``library_noise``: the entry plus the exploration noise drawn for this roll-out)
             rows = self.found_at < 0
             entry = self.prior[self._library_entry()]  # type: ignore[index]
-            wn = torch.where(rows.view(-1, 1, 1), entry - self.weights, wn)
-            tn = torch.where(rows.view(-1, 1, 1), torch.zeros_like(tn), tn)
+            if self.cfg.learner.library_noise:
+                wn = torch.where(rows.view(-1, 1, 1), entry - self.weights + wn, wn)
+            else:
+                wn = torch.where(rows.view(-1, 1, 1), entry - self.weights, wn)
+                tn = torch.where(rows.view(-1, 1, 1), torch.zeros_like(tn), tn)
             self._library_rows = rows
         alone = None
         if not greedy and not self.cfg.learner.refine_with_controller:

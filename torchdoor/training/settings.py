@@ -120,6 +120,8 @@ class LearnerConfig:
         library_tries: how many of an experiment's first exploration roll-outs play library
             entries (in :func:`torchdoor.training.library.rank` order) while it has not opened the
             mechanism; each counts as a roll-out.
+        library_noise: a library roll-out plays its entry plus the roll-out's exploration
+            noise (``true``) or the entry alone (``false``).
     """
 
     rollouts: int = 20
@@ -152,6 +154,7 @@ class LearnerConfig:
     refine_max_time: float = 4.0
     library: str = "none"
     library_tries: int = 2
+    library_noise: bool = False
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
