@@ -68,7 +68,7 @@ def trial(args: argparse.Namespace, task: str, seed: int, variant: str,
     from torchdoor.tasks.schema import load_task
     from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
-    folder = args.out / "trials" / f"{task}-{args.robot}-s{seed}-{variant}"
+    folder = args.out / "trials" / f"{task}-{args.robot}-{args.backend}-s{seed}-{variant}"
     if (folder / "summary.json").is_file():
         return json.loads((folder / "summary.json").read_text())
     sets = [f"learner.rollouts={args.rollouts}", *args.set]
@@ -76,7 +76,8 @@ def trial(args: argparse.Namespace, task: str, seed: int, variant: str,
         sets.append(f"learner.library={library.resolve()}")
     config = load_config(DEFAULT_CONFIG, sets)
     result = run(load_task(task), config, args.experiments, args.workers, seed, folder,
-                 progress=False, tensorboard=False, robot=load_robot(args.robot))  # fmt: skip
+                 progress=False, tensorboard=False, robot=load_robot(args.robot),
+                 backend=args.backend)  # fmt: skip
     return result.summary
 
 
@@ -99,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=Path, nargs="+", required=True, help="source run folders")
     p.add_argument("--source-robot", default="lwr4", help="the arm of the source runs")
     p.add_argument("--robot", default="lwr4", help="the arm that learns")
+    p.add_argument("--backend", default="pybullet", help="the world it learns in")
     p.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS)
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--variants", nargs="+", default=["none", "loo", "unrelated"],
@@ -132,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
     lines.append("| mean over tasks | " + " | ".join(
         f"{statistics.fmean(m):.2f}" if m else "-" for m in means.values()) + " |")  # fmt: skip
     print("\n".join(lines))
-    print(f"robot {args.robot}, source {args.source_robot} ({args.take}), seeds {args.seeds}, "
+    print(f"robot {args.robot} in {args.backend}, source {args.source_robot} ({args.take}), "
+          f"seeds {args.seeds}, "
           f"{args.experiments} x {args.rollouts}, settings {args.set or 'learn.yaml'}; "
           f"trials in {args.out / 'trials'}")  # fmt: skip
     return 0

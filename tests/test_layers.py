@@ -21,12 +21,13 @@ import torchdoor
 
 PACKAGE = Path(torchdoor.__file__).parent
 
-BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats"}
+BASE = {"torchdoor", "torchdoor.config", "torchdoor.paths", "torchdoor.storage", "torchdoor.stats",
+        "torchdoor.registration"}  # fmt: skip
 MATHS = {f"torchdoor.{m}" for m in ("quaternion", "rbf", "phase", "pi2", "costs", "effort",
                                     "arm_progress", "kinematics", "controller")}  # fmt: skip
 INTERFACE = {"torchdoor.interface", "torchdoor.robots", "torchdoor.backend"}
 COMMAND_MODULES = {f"torchdoor.{m}" for m in ("learn", "replay", "report", "sweep", "check", "twin",
-                                              "generate", "export", "envs")}  # fmt: skip
+                                              "generate", "export", "envs", "library")}  # fmt: skip
 FOLDERS = {  # a folder's modules are of its layer
     "torchdoor.tasks": "interface",
     "torchdoor.rollout": "rollout",

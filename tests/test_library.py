@@ -18,13 +18,12 @@ from torchdoor.training.library import (
     Library,
     LibraryEntry,
     _facility_order,
-    library_setting,
     prior_weights,
     rank,
     to_base_frame,
     to_grasp_frame,
 )
-from torchdoor.training.settings import Config, LearnerConfig
+from torchdoor.training.settings import Config, LearnerConfig, library_setting
 
 
 def _entry(

@@ -22,7 +22,6 @@ from torch.linalg import vector_norm  # Tensor.norm's kernel without its Python 
 
 from torchdoor import quaternion as quat
 from torchdoor.config import require
-from torchdoor.kinematics import nullspace_projector
 
 
 @dataclass(frozen=True)
@@ -214,6 +213,10 @@ def joint_torque(
     """
     tau = (J.transpose(-1, -2) @ wrench.unsqueeze(-1)).squeeze(-1)
     if tau_n is not None:
+        # imported here: settings import this module for ControllerConfig, and a config error
+        # should not wait for pytorch-kinematics
+        from torchdoor.kinematics import nullspace_projector
+
         N = nullspace_projector(J, damping=pinv_damping)
         tau = tau + (N.transpose(-1, -2) @ tau_n.unsqueeze(-1)).squeeze(-1)
     return tau

@@ -19,25 +19,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-import torch
 import yaml
 
 from torchdoor.apps.library import LIBRARY_HELP
-from torchdoor.apps.run import run
 from torchdoor.backends import BACKENDS
-from torchdoor.backends.franka.arm import ArmError
-from torchdoor.backends.pybullet.world import GraspError
-from torchdoor.backends.workers import WorkerError
 from torchdoor.config import ConfigError, from_mapping, load_yaml, to_dict
 from torchdoor.robots import DEFAULT_ROBOT, RobotSpec, load_robot
 from torchdoor.stats import markdown_table
 from torchdoor.tasks.schema import TaskSpec, load_task, task_path
-from torchdoor.training.library import library_setting
 from torchdoor.training.settings import (
     DEFAULT_CONFIG,
     Config,
     config_from_mapping,
     is_run_file,
+    library_setting,
     load_config,
 )
 
@@ -210,6 +205,27 @@ def _run_robot(folder: Path, name: str | None) -> RobotSpec:
     return load_robot(file if file.is_file() else name)
 
 
+def _failure_code(exc: Exception, logdir: Path | None) -> int | None:
+    """The exit code and message of a run that failed (None: not one of torchdoor's failures,
+    to be raised): an unreachable grasp (2), a dead simulation (1), a real arm's fault (1).
+    Their modules are imported here, once something failed, not before a run starts."""
+    from torchdoor.backends.franka.arm import ArmError
+    from torchdoor.backends.pybullet.world import GraspError
+    from torchdoor.backends.workers import WorkerError
+
+    if isinstance(exc, GraspError):
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if isinstance(exc, WorkerError):
+        print(f"error: the simulation failed: {exc}", file=sys.stderr)
+        return 1
+    if isinstance(exc, ArmError):  # a real arm: unreachable, died, a reset that failed
+        print(f"error: {exc}", file=sys.stderr)
+        print(f"the roll-outs so far are kept: continue with --resume {logdir}", file=sys.stderr)
+        return 1
+    return None
+
+
 def _dry_run(
     task: TaskSpec,
     config: Config,
@@ -223,6 +239,7 @@ def _dry_run(
 ) -> int:
     """The whole franka run rehearsed on a twin of the arm and the task (franky-sim) into
     ``logdir/dry-run``: what it learned and every fault, then stop."""
+    from torchdoor.apps.run import run
     from torchdoor.backends.franka.twin import Twin, free_loopback
 
     host = free_loopback()
@@ -247,6 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     # the learner's tensors are small (E x D x M): intra-op threads would only contend with the
     # simulation workers for the cores (RolloutPlan.select: 0.06 ms with one, 16 ms with two
     # while the workers step); results are the same
+    import torch  # (the settings import it; the simulators and the run wait for a valid config)
+
     torch.set_num_threads(1)
     if args.print_config:
         try:
@@ -258,6 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         except ConfigError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
+    logdir: Path | None = None
     try:
         if args.resume is not None:
             saved = load_yaml(args.resume / "config.yaml")
@@ -341,6 +361,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.dry_run:
             return _dry_run(task, config, experiments, seed, logdir, robot, backend_options,
                             not args.no_progress, args.task)  # fmt: skip
+        # the simulators, torch's learner and TensorBoard only now: a bad setting, task, robot
+        # or folder is told before any of them is imported
+        from torchdoor.apps.run import run
+
         result = run(
             task,
             config,
@@ -354,20 +378,17 @@ def main(argv: list[str] | None = None) -> int:
             backend=backend,
             backend_options=backend_options,
         )
-    except (ConfigError, GraspError) as exc:
+    except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except WorkerError as exc:
-        print(f"error: the simulation failed: {exc}", file=sys.stderr)
-        return 1
-    except ArmError as exc:  # a real arm: unreachable, died, a reset that failed
-        print(f"error: {exc}", file=sys.stderr)
-        print("the roll-outs so far are kept: continue with --resume "
-              f"{args.resume or logdir}", file=sys.stderr)  # fmt: skip
-        return 1
     except KeyboardInterrupt as exc:
         print(f"\n{exc}", file=sys.stderr)
         return 130
+    except Exception as exc:
+        code = _failure_code(exc, args.resume or logdir)
+        if code is None:
+            raise
+        return code
     print(format_table(result.summary))
     print(f"logs, summary.json and policy.pt in {result.logdir}")
     # TensorBoard names a run by its folder below --logdir: the parent names this one

@@ -15,10 +15,13 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from torchdoor.config import ConfigError
 from torchdoor.stats import markdown_table
-from torchdoor.training.library import Library
+
+if TYPE_CHECKING:
+    from torchdoor.training.library import Library
 
 LIBRARY_HELP = (
     "a policy library to start from: a folder (python -m torchdoor.library add), default (the "
@@ -76,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ls = sub.add_parser("list", help="print a library's entries")
     ls.add_argument("library", help="a library folder, default or default:<robot>")
     args = p.parse_args(argv)
+    from torchdoor.training.library import Library
+
     try:
         if args.command == "list":
             library = Library.load(args.library)

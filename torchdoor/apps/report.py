@@ -53,8 +53,7 @@ from torchdoor.config import ConfigError
 from torchdoor.robots import DEFAULT_ROBOT
 from torchdoor.stats import MISS_KINDS, markdown_table, mean_interval, percentile, wilson
 from torchdoor.storage import load_tensors
-from torchdoor.training.library import library_setting
-from torchdoor.training.settings import DEFAULT_CONFIG, Config
+from torchdoor.training.settings import DEFAULT_CONFIG, Config, library_setting
 
 PAPER = {"drawer": ("100 %", 10.0)}
 PAPER_DEFAULT = ("100 %", 6.0)

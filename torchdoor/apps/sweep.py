@@ -61,7 +61,7 @@ from torchdoor.apps.trials import (
 )
 from torchdoor.backends import BACKENDS
 from torchdoor.config import ConfigError
-from torchdoor.training.library import library_setting
+from torchdoor.training.settings import library_setting
 
 
 # ---------------------------------------------------------------------------- CLI

@@ -220,15 +220,6 @@ def resolve(spec: Path | str) -> Path:
     return Path(text).expanduser()
 
 
-def library_setting(text: str) -> str:
-    """A command line's ``--library`` as the ``learner.library`` setting: ``none``, ``default``
-    and ``default:<robot>`` as given, a folder made absolute (so that ``--resume`` finds it from
-    any folder)."""
-    if text == "none" or text == "default" or text.startswith("default:"):
-        return text
-    return str(Path(text).expanduser().resolve())
-
-
 def rank(library: Library, task: TaskSpec) -> list[int]:
     """The order in which a task tries the library's entries (indices).
 

@@ -251,3 +251,12 @@ def load_config(
         apply_overrides(data, overrides)
         source += " + --set"
     return config_from_mapping(data, source)
+
+
+def library_setting(text: str) -> str:
+    """A command line's ``--library`` as the ``learner.library`` setting: ``none``, ``default``
+    and ``default:<robot>`` as given, a folder made absolute (so that ``--resume`` finds it from
+    any folder)."""
+    if text == "none" or text == "default" or text.startswith("default:"):
+        return text
+    return str(Path(text).expanduser().resolve())
