@@ -673,3 +673,44 @@ def test_gradcheck_joint_torque(kin64: ArmKinematics) -> None:
     w = torch.randn(3, 6, generator=g, dtype=F64, requires_grad=True)
     tau_n = torch.randn(3, 7, generator=g, dtype=F64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda a, b, c: joint_torque(a, b, c, 1e-2), (J, w, tau_n))
+
+
+def test_limit_torque_is_the_gradient_of_its_potential() -> None:
+    """``limit_torque`` = -dU/dq of U = gain m / 3 sum(rho_lo^3 + rho_hi^3) (autograd), zero
+    in the interior, ``gain`` at a limit, pointing away from the nearer limit."""
+    from torchdoor.controller import limit_torque
+
+    lower = torch.tensor([-1.0, -2.0, 0.0], dtype=torch.float64)
+    upper = torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)
+    m, k = 0.3, 4.0
+    q = torch.tensor([[-0.95, 0.1, 2.9], [0.85, -1.75, 1.5]], dtype=torch.float64,
+                     requires_grad=True)  # fmt: skip
+    rho_lo = (1 - (q - lower) / m).clamp_min(0)
+    rho_hi = (1 - (upper - q) / m).clamp_min(0)
+    U = (k * m / 3 * (rho_lo**3 + rho_hi**3)).sum()
+    (grad,) = torch.autograd.grad(U, q)
+    tau = limit_torque(q.detach(), lower, upper, m, k)
+    assert torch.allclose(tau, -grad, atol=1e-12)
+    assert tau[0, 1] == 0 and tau[1, 2] == 0  # farther than the margin: nothing
+    assert tau[0, 0] > 0 and tau[0, 2] < 0 and tau[1, 0] < 0 and tau[1, 1] > 0
+    at = limit_torque(lower.view(1, -1), lower, upper, m, k)
+    assert torch.allclose(at, torch.full((1, 3), k, dtype=torch.float64))
+
+
+def test_limit_avoidance_in_the_outer_step_moves_no_tool(kin64: ArmKinematics) -> None:
+    """Through the outer step's ``N^T``: the avoidance maps to (almost) no tool wrench, as the
+    posture torque of (12) (the damped pseudo-inverse leaves a small residual)."""
+    from torchdoor.controller import limit_torque
+
+    q = torch.tensor([[0.3, 1.9, -0.4, -1.9, 0.5, 1.8, 0.2]], dtype=torch.float64)
+    _, _, J = kin64.forward_and_jacobian(q)
+    lower, upper = (
+        torch.full((7,), -2.0, dtype=torch.float64),
+        torch.full((7,), 2.0, dtype=torch.float64),
+    )
+    tau = limit_torque(q, lower, upper, 0.3, 5.0)
+    assert tau.abs().sum() > 1.0  # joints 2, 4 and 6 are within the margin
+    N = nullspace_projector(J, damping=1e-4)
+    tau_null = (N.transpose(-1, -2) @ tau.unsqueeze(-1)).squeeze(-1)
+    wrench = torch.linalg.pinv(J.transpose(-1, -2)) @ tau_null.unsqueeze(-1)
+    assert wrench.abs().max() < 1e-3 * tau.abs().max()

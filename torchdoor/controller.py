@@ -61,6 +61,12 @@ class ControllerConfig:
             zero once the motion stops. Where the controller applies torques (``torques``),
             the term grows only while the tool itself translates (the moving test on ``speed``
             alone).
+        limit_gain: joint-limit avoidance in the null space (N m at a limit; 0 = off, the
+            paper's (12)): each joint within ``limit_margin`` of a fault threshold is pushed
+            back by ``limit_gain * rho**2`` (rho = 1 - distance / margin), projected by the
+            same ``N^T`` as the posture torque, so the tool's wrench is untouched
+            (:func:`limit_torque`).
+        limit_margin: the band (rad) inside a joint's fault thresholds where the avoidance acts.
         force_on_translation: where the controller applies torques (``torques``), its force
             (6) acts only while the tool itself translates (the moving test on ``speed`` alone,
             as for ``ki``); the torque (11) follows the combined test. ``False``: (6) acts
@@ -89,6 +95,8 @@ class ControllerConfig:
     power_gate: bool = True
     ki: float = 150.0
     force_on_translation: bool = True
+    limit_gain: float = 0.0
+    limit_margin: float = 0.3
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -101,6 +109,8 @@ class ControllerConfig:
         require(self.pinv_damping >= 0, "pinv_damping", "must be >= 0")
         require(self.gamma_on >= 0, "gamma_on", "must be >= 0")
         require(self.ki >= 0, "ki", "must be >= 0")
+        require(self.limit_gain >= 0, "limit_gain", "must be >= 0")
+        require(self.limit_margin > 0, "limit_margin", "must be > 0")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
@@ -194,6 +204,17 @@ def posture_torque(
 ) -> Tensor:
     """Null-space torque tau_n (B, n) = stiffness (q_pref - q) - damping qd (N m)."""
     return stiffness * (q_pref - q) - damping * qd
+
+
+def limit_torque(q: Tensor, lower: Tensor, upper: Tensor, margin: float, gain: float) -> Tensor:
+    """Joint-limit avoidance torque (B, n) N m: ``-dU/dq`` of the potential
+    ``U = gain * margin / 3 * sum(rho_lo**3 + rho_hi**3)``, with ``rho = max(0, 1 - d / margin)``
+    and ``d`` the distance (rad) of ``q`` (B, n) to ``lower`` / ``upper`` (n,): zero farther
+    than ``margin`` from both, ``gain`` at a limit, continuous with a continuous slope. The
+    outer step projects it into the null space (``N^T``), as the posture torque of (12)."""
+    rho_lo = (1.0 - (q - lower) / margin).clamp(0.0, None)
+    rho_hi = (1.0 - (upper - q) / margin).clamp(0.0, None)
+    return gain * (rho_lo.square() - rho_hi.square())
 
 
 def joint_torque(

@@ -298,7 +298,7 @@ class DoorEnv(_EnvBase):
             wrench[3:] *= self.max_torque / m_norm
 
         w_t = torch.as_tensor(wrench, dtype=torch.float32).unsqueeze(0)
-        tau_c, n_t = self.outer.joint_law(self._J, w_t)
+        tau_c, n_t = self.outer.joint_law(self._J, w_t, self._q[None])
         pos_before = self._pos.copy()
         out = self.outer(np.zeros(1, dtype=np.int64), tau_c, n_t)
         self._step += 1

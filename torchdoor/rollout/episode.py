@@ -108,7 +108,7 @@ def run_rollouts(
             obs = outer.observe(pos, quat_wxyz, applied)
             wrench, s_a, use_ctrl = agent.act(t, obs, rollout.outer_dt)
             applied = wrench
-            tau_c, n_t = step_worlds.joint_law(J, wrench)
+            tau_c, n_t = step_worlds.joint_law(J, wrench, q)
             rec.add_action(
                 wrench, agent.policy_wrench, obs["speed"], obs["ang_speed"], use_ctrl, s_a
             )

@@ -13,9 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 from torch import Tensor
 
-from torchdoor.controller import ControllerConfig, joint_torque
+from torchdoor.controller import ControllerConfig, joint_torque, limit_torque
 from torchdoor.interface import (
     FAULT_GRASP,
     FAULT_JOINT_LIMIT,
@@ -161,13 +162,28 @@ class OuterStep:
         self.target = worlds.task.target
         self.arm_target = self.target * (1.0 + rollout.arm_margin)  # progress: arm
 
-    def joint_law(self, J: Tensor, wrench: Tensor) -> tuple[np.ndarray, np.ndarray]:
+    def joint_law(
+        self, J: Tensor, wrench: Tensor, q: np.ndarray | Tensor | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The outer step's torques ``tau_c = J^T [F; M]`` (K, n) N m and the transposed
         null-space projectors ``N^T`` (K, n, n) of (12), float64, for Jacobians ``J`` (K, 6, n)
-        (base frame) and wrenches (K, 6) N, N m."""
+        (base frame) and wrenches (K, 6) N, N m. With ``controller.limit_gain`` and the joint
+        positions ``q`` (K, n) rad, ``tau_c`` also holds ``N^T`` times the joint-limit
+        avoidance torque (:func:`torchdoor.controller.limit_torque`, held over the period)."""
         tau_c = joint_torque(J, wrench).double().numpy()
         n_t = nullspace_projector(J, damping=self.controller.pinv_damping).transpose(-1, -2)
-        return tau_c, n_t.double().numpy()
+        n_t = n_t.double().numpy()
+        c = self.controller
+        if c.limit_gain > 0 and q is not None:
+            tau_lim = limit_torque(
+                torch.as_tensor(np.asarray(q), dtype=torch.float64),
+                torch.as_tensor(self.lower),
+                torch.as_tensor(self.upper),
+                c.limit_margin,
+                c.limit_gain,
+            ).numpy()
+            tau_c = tau_c + np.einsum("kij,kj->ki", n_t, tau_lim)
+        return tau_c, n_t
 
     def __call__(self, rows: np.ndarray, tau_c: np.ndarray, n_t: np.ndarray) -> StepOutcome:
         """Step the worlds ``rows`` (w,) one outer period under ``tau_c``, ``n_t`` (rows of the
