@@ -44,6 +44,11 @@ def build_libraries(args: argparse.Namespace, tasks: list[str]) -> dict[tuple[st
             full.entries.pop()
     if not full.entries:
         raise SystemExit(f"no source run of {args.source_robot} in {args.runs}")
+    if args.rank == "cover":  # every entry tried once on the library's own mechanisms
+        from torchdoor.apps.library import evaluate
+
+        counts = evaluate(full, args.source_robot, workers=args.workers)
+        print("entries opening each source mechanism:", counts, flush=True)
     types = {e.task: load_task(e.task).opening.type for e in full.entries}
     out: dict[tuple[str, str], Path] = {}
     for task in tasks:
@@ -55,7 +60,7 @@ def build_libraries(args: argparse.Namespace, tasks: list[str]) -> dict[tuple[st
                 e for e in full.entries
                 if e.task != task and (variant == "loo" or types[e.task] != kind)
             ]  # fmt: skip
-            folder = args.out / "libraries" / f"{variant}-{task}"
+            folder = args.out / "libraries" / f"{variant}-{task}-{args.rank}"
             Library(keep).save(folder)
             out[(variant, task)] = folder
     return out
@@ -68,7 +73,8 @@ def trial(args: argparse.Namespace, task: str, seed: int, variant: str,
     from torchdoor.tasks.schema import load_task
     from torchdoor.training.settings import DEFAULT_CONFIG, load_config
 
-    folder = args.out / "trials" / f"{task}-{args.robot}-{args.backend}-s{seed}-{variant}"
+    tag = variant if variant == "none" else f"{variant}-{args.rank}{args.tag}"
+    folder = args.out / "trials" / f"{task}-{args.robot}-{args.backend}-s{seed}-{tag}"
     if (folder / "summary.json").is_file():
         return json.loads((folder / "summary.json").read_text())
     sets = [f"learner.rollouts={args.rollouts}", *args.set]
@@ -106,12 +112,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--variants", nargs="+", default=["none", "loo", "unrelated"],
                    choices=["none", "loo", "unrelated"])  # fmt: skip
     p.add_argument("--take", choices=["opening", "policy"], default="opening")
+    p.add_argument("--rank", choices=["cover", "typical"], default="cover",
+                   help="the order of tries: what entries opened of the library (cover) or "
+                   "typicality alone")  # fmt: skip
     p.add_argument("-e", "--experiments", type=int, default=20)
     p.add_argument("-r", "--rollouts", type=int, default=20)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting of the library variants' runs (repeatable)")  # fmt: skip
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--tag", default="", help="a suffix for the library trials' folders "
+                   "(a variant of --set)")  # fmt: skip
     args = p.parse_args(argv)
     import torch
 

@@ -106,9 +106,10 @@ def test_a_library_of_the_task_itself_opens_it_in_one_rollout(tmp_path: Path) ->
     common = ["--workers", "0", "--no-progress", "--seed", "1"]
     assert learn(["--experiments", "2", "--rollouts", "4", "--logdir", str(src), *common]) == 0
     lib = tmp_path / "lib"
-    assert library_cli(["add", str(tmp_path), "--out", str(lib)]) == 0
+    assert library_cli(["add", str(tmp_path), "--out", str(lib), "--workers", "0"]) == 0
     index = json.loads((lib / "library.json").read_text())
     assert [e["name"] for e in index["entries"]] == ["door-lwr4-s1"]
+    assert index["entries"][0]["opens"] == ["door"]  # tried on its own mechanism: it opens it
     out = tmp_path / "again"
     args = ["--experiments", "3", "--rollouts", "2", "--logdir", str(out), "--library", str(lib)]
     assert learn([*args, *common]) == 0
@@ -127,7 +128,7 @@ def test_a_library_of_the_task_itself_opens_it_in_one_rollout(tmp_path: Path) ->
         prior_weights(loaded, load_task("door"), 3, 12)
     # the leave-one-out builder: nothing left once the door is excluded
     assert library_cli(["add", str(src), "--out", str(tmp_path / "none"),
-                        "--exclude-task", "door"]) == 0  # fmt: skip
+                        "--exclude-task", "door", "--workers", "0"]) == 0  # fmt: skip
     assert len(Library.load(tmp_path / "none")) == 0
 
 
@@ -139,3 +140,17 @@ def test_bad_library_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "not a torchdoor policy library" in capsys.readouterr().err
     assert library_cli(["add", str(tmp_path / "nothing"), "--out", str(tmp_path / "l")]) == 2
     assert "no such run folder" in capsys.readouterr().err
+
+
+def test_rank_covers_the_library_mechanisms_greedily() -> None:
+    """Where the entries were tried on the library's own mechanisms: the one that opened most
+    first, then the one that opens most of what is left; mechanisms not in this library (its
+    left-out task) do not count."""
+    door = load_task("door")
+    w = torch.ones(3, 10)
+    a, b, c, d = (_entry(n, w * (i + 1)) for i, n in enumerate("abcd"))
+    for e, task, opens in ((a, "x", ["x", "y"]), (b, "y", ["x"]), (c, "z", ["z"]),
+                           (d, "w", ["gone", "gone2", "gone3"])):  # fmt: skip
+        e.task, e.opens = task, opens
+    lib = Library([b, c, a, d])
+    assert [lib.entries[i].name for i in rank(lib, door)][:2] == ["a", "c"]

@@ -46,17 +46,75 @@ def run_folders(paths: list[Path]) -> list[Path]:
     return out
 
 
+def evaluate(
+    library: Library,
+    robot: str | None = None,
+    backend: str = "pybullet",
+    workers: int = 2,
+    config_path: Path | None = None,
+) -> dict[str, int]:
+    """Try every entry once on every mechanism of the library (an exploration roll-out without
+    noise, the controller acting, on ``robot``: default the first entry's arm) and record in
+    each entry's ``opens`` the mechanisms it opened; returns mechanism -> how many entries
+    opened it. One batch of L worlds per mechanism, in ``workers`` processes."""
+    import torch
+
+    from torchdoor.backends import get
+    from torchdoor.interface import FAULT_NONE, RolloutPlan
+    from torchdoor.robots import load_robot
+    from torchdoor.rollout.protocol import SimSetup
+    from torchdoor.training.library import to_base_frame
+    from torchdoor.training.settings import DEFAULT_CONFIG, load_config
+
+    config = load_config(config_path or DEFAULT_CONFIG)
+    arm = load_robot(robot or library.entries[0].robot)
+    engine = get(backend)
+    for e in library.entries:
+        e.opens = []
+    counts: dict[str, int] = {}
+    L, M = len(library), config.policy.n_kernels
+    for name, task in library.mechanisms().items():
+        D = 6 if task.learn_torques else 3
+        weights = torch.stack([to_base_frame(e.weights, task, D) for e in library.entries])
+        T = config.rollout.n_learn
+        plan = RolloutPlan(
+            weights=weights.float(),
+            time_noise=torch.zeros(L, D, T),
+            weight_noise=torch.zeros(L, D, M),
+            nu_table=torch.zeros(L, 1, T),
+            s_table=torch.ones(L, 1, T),
+            terminal_cost=torch.ones(L, 1),
+            valid=torch.zeros(L, 1, dtype=torch.bool),
+            greedy=False,
+        )
+        setup = SimSetup(task, config.physics, config.rollout, config.controller, config.policy,
+                         arm)  # fmt: skip
+        sim = engine.simulator(setup, L, workers)
+        try:
+            result = sim.run(plan)
+        finally:
+            sim.close()
+        opened = (result.success & (result.fault == FAULT_NONE)).tolist()
+        for e, ok in zip(library.entries, opened, strict=True):
+            if ok:
+                e.opens.append(name)
+        counts[name] = int(sum(opened))
+    return counts
+
+
 def _table(library: Library) -> str:
     rows = []
     for e in library.entries:
         learned = [r for r in e.rollouts_to_learn if r is not None]
         mean = f"{sum(learned) / len(learned):.2f}" if learned else "-"
         g = ", ".join(f"{v:+.2f}" for v in e.gravity)
+        opens = "-" if e.opens is None else str(len(e.opens))
         rows.append([e.name, e.task, e.robot, e.backend, e.seed, e.experiment,
                      int(e.weights.shape[0]), f"{len(learned)}/{len(e.rollouts_to_learn)}",
-                     mean, f"({g})"])  # fmt: skip
+                     mean, f"({g})", opens])  # fmt: skip
     head = ["entry", "task", "robot", "world", "seed", "experiment", "dims",
-            "source learned", "source roll-outs to learn", "gravity in grasp frame"]  # fmt: skip
+            "source learned", "source roll-outs to learn", "gravity in grasp frame",
+            "library mechanisms it opens"]  # fmt: skip
     return markdown_table(head, rows)
 
 
@@ -76,6 +134,10 @@ def main(argv: list[str] | None = None) -> int:
                      "default) or its final greedy policy (policy)")  # fmt: skip
     add.add_argument("--exclude-task", action="append", default=[], metavar="TASK",
                      help="leave out this task's runs (repeatable; leave-one-out)")  # fmt: skip
+    add.add_argument("--no-evaluate", action="store_true",
+                     help="do not try the entries on the library's mechanisms (then they are "
+                     "tried in order of typicality, not of what they opened)")  # fmt: skip
+    add.add_argument("--workers", type=int, default=2, help="processes for those tries [2]")
     ls = sub.add_parser("list", help="print a library's entries")
     ls.add_argument("library", help="a library folder, default or default:<robot>")
     args = p.parse_args(argv)
@@ -95,6 +157,10 @@ def main(argv: list[str] | None = None) -> int:
             if (args.robot and entry.robot != args.robot) or entry.task in args.exclude_task:
                 library.entries.pop()
                 skipped += 1
+        if not args.no_evaluate and library.entries:
+            counts = evaluate(library, args.robot, workers=args.workers)
+            print("entries that opened each of the library's mechanisms: "
+                  + ", ".join(f"{k} {v}/{len(library)}" for k, v in counts.items()))  # fmt: skip
         library.save(args.out)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)

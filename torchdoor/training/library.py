@@ -57,6 +57,11 @@ class LibraryEntry:
         rollouts_to_learn: the source run's roll-outs to learn, per experiment (None: not).
         source: the source run folder.
         weights: (D, M) grasp frame, N (and N m for D = 6).
+        mechanism: the source run's task file (as a mapping): the library's own mechanisms,
+            on which every entry is tried once when the library is built (never read to
+            choose an entry for a new mechanism).
+        opens: the library's mechanisms (task names) this entry opened in that trial, as an
+            exploration roll-out without noise (the controller acting): :func:`rank`'s cover.
     """
 
     name: str
@@ -71,6 +76,8 @@ class LibraryEntry:
     rollouts_to_learn: list[int | None]
     source: str
     weights: Tensor = field(repr=False)
+    mechanism: dict[str, Any] = field(default_factory=dict, repr=False)
+    opens: list[str] | None = None
 
     def record(self) -> dict[str, Any]:
         """The index record (everything but the weights)."""
@@ -172,9 +179,20 @@ class Library:
             rollouts_to_learn=rtl,
             source=str(Path(folder).resolve()),
             weights=weights[e].clone(),
+            mechanism=dict(policy["task"]),
         )
         self.entries.append(entry)
         return entry
+
+    def mechanisms(self) -> dict[str, TaskSpec]:
+        """The library's own mechanisms: task name -> the task its entries were learned on."""
+        from torchdoor.config import from_mapping
+
+        out: dict[str, TaskSpec] = {}
+        for e in self.entries:
+            if e.task not in out and e.mechanism:
+                out[e.task] = from_mapping(TaskSpec, e.mechanism, source=e.source)
+        return out
 
     def without_task(self, task_name: str) -> Library:
         """The library less every entry learned on ``task_name`` (leave-one-out studies)."""
@@ -204,7 +222,7 @@ class Library:
         weights = load_tensors(folder / "entries.pt")["weights"]
         entries = []
         for rec in index["entries"]:
-            rec = {k: v for k, v in rec.items() if k != "dims"}
+            rec = {k: v for k, v in rec.items() if k != "dims"}  # (dims: the weights' rows)
             entries.append(LibraryEntry(**rec, weights=weights[rec["name"]]))
         return cls(entries, folder)
 
@@ -224,9 +242,13 @@ def rank(library: Library, task: TaskSpec) -> list[int]:
     """The order in which a task tries the library's entries (indices).
 
     Closest grasp first: the angle between gravity's direction in the entry's grasp frame and
-    in ``task``'s, in bins of :data:`SAME_GRASP_DEG`; within a bin, the most typical first (a
-    greedy facility-location order on the cosine similarity of the force profiles: each next
-    entry is the one that most raises the library's summed best similarity to the chosen)."""
+    in ``task``'s, in bins of :data:`SAME_GRASP_DEG`. Within a bin, where the library was
+    tried on its own mechanisms (``opens``), a greedy cover: first the entry that opened the
+    most of the library's mechanisms, then the one that opens the most of those not opened
+    yet by the entries before it (the best chance that one of the first tries opens a new
+    mechanism drawn like the library's); ties, and a library never tried, in the order of
+    typicality (a greedy facility-location order on the cosine similarity of the force
+    profiles: each next entry the one that most raises the summed best similarity)."""
     if not library.entries:
         return []
     g = gravity_in_grasp(task)
@@ -234,7 +256,28 @@ def rank(library: Library, task: TaskSpec) -> list[int]:
              for e in library.entries]  # fmt: skip
     typical = _facility_order(torch.stack([e.weights[:3].flatten() for e in library.entries]))
     position = {i: p for p, i in enumerate(typical)}
-    return sorted(range(len(library)), key=lambda i: (int(angle[i] // SAME_GRASP_DEG), position[i]))
+    bins: dict[int, list[int]] = {}
+    for i in range(len(library)):
+        bins.setdefault(int(angle[i] // SAME_GRASP_DEG), []).append(i)
+    universe = {e.task for e in library.entries}
+    order: list[int] = []
+    for b in sorted(bins):
+        order += _cover_order(bins[b], library, universe, position)
+    return order
+
+
+def _cover_order(
+    members: list[int], library: Library, universe: set[str], position: dict[int, int]
+) -> list[int]:
+    """Greedy set cover of ``universe`` by the entries ``members`` (their ``opens``)."""
+    opens = {i: set(library.entries[i].opens or ()) & universe for i in members}
+    left, order, covered = list(members), [], set()
+    while left:
+        best = max(left, key=lambda i: (len(opens[i] - covered), len(opens[i]), -position[i]))
+        order.append(best)
+        covered |= opens[best]
+        left.remove(best)
+    return order
 
 
 def prior_weights(
