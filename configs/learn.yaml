@@ -34,6 +34,8 @@ learner:
   library: none         # a policy library to start from: none (the paper's method), default, default:<robot> or a folder
   library_tries: 2      # first exploration roll-outs that play library entries while nothing opened (each counts)
   library_noise: false  # a library roll-out plays its entry alone (true: plus the roll-out's exploration noise)
+  library_order: general  # tries: the entries that opened most of the library's own mechanisms first ("cover": a greedy cover)
+  library_failed: discard  # a library try that did not open is dropped from the sampler ("keep": learned from, as any roll-out)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

@@ -109,7 +109,7 @@ def test_a_library_of_the_task_itself_opens_it_in_one_rollout(tmp_path: Path) ->
     assert library_cli(["add", str(tmp_path), "--out", str(lib), "--workers", "0"]) == 0
     index = json.loads((lib / "library.json").read_text())
     assert [e["name"] for e in index["entries"]] == ["door-lwr4-s1"]
-    assert index["entries"][0]["opens"] == ["door"]  # tried on its own mechanism: it opens it
+    assert list(index["entries"][0]["opens"]) == ["door"]  # tried on its own mechanism: opens it
     out = tmp_path / "again"
     args = ["--experiments", "3", "--rollouts", "2", "--logdir", str(out), "--library", str(lib)]
     assert learn([*args, *common]) == 0
@@ -149,8 +149,31 @@ def test_rank_covers_the_library_mechanisms_greedily() -> None:
     door = load_task("door")
     w = torch.ones(3, 10)
     a, b, c, d = (_entry(n, w * (i + 1)) for i, n in enumerate("abcd"))
-    for e, task, opens in ((a, "x", ["x", "y"]), (b, "y", ["x"]), (c, "z", ["z"]),
+    for e, task, opens in ((a, "x", ["x", "y"]), (b, "y", ["x", "y"]), (c, "z", ["z"]),
                            (d, "w", ["gone", "gone2", "gone3"])):  # fmt: skip
-        e.task, e.opens = task, opens
-    lib = Library([b, c, a, d])
-    assert [lib.entries[i].name for i in rank(lib, door)][:2] == ["a", "c"]
+        e.task, e.opens = task, {m: 3.0 for m in opens}
+    b.opens = {"x": 2.0, "y": 2.5}  # as general as a, and quicker
+    lib = Library([c, a, b, d])
+    names = [lib.entries[i].name for i in rank(lib, door, "cover")]
+    assert names[0] in ("a", "b") and names[1] == "c"  # x and y covered, then the rest: z
+    general = [lib.entries[i].name for i in rank(lib, door, "general")]
+    assert general[:3] == ["b", "a", "c"]  # the most general first, whatever they overlap
+
+
+def test_a_failed_library_try_is_discarded() -> None:
+    """``library_failed: discard``: an experiment whose library try did not open the mechanism
+    is left as if it had not been tried (nothing stored, weights unchanged); one whose try
+    opened it keeps the roll-out; ``keep`` stores both."""
+    from rollout_results import synthetic_result
+
+    prior = torch.full((1, 3, 10), 5.0)
+    for failed, stored in (("discard", [False, True]), ("keep", [True, True])):
+        cfg = Config(learner=LearnerConfig(library="x", library_tries=1, library_failed=failed))
+        learner = Learner(cfg, 0.3, 2, seed=0, prior=prior)
+        plan = learner.plan()
+        r = synthetic_result(torch.tensor([False, True]), learner.T)
+        learner.learn_from(r, plan)
+        assert learner.sampler.valid.any(-1).tolist() == stored
+        assert learner.library_source.tolist() == [-1, 0]
+        if failed == "discard":
+            assert torch.equal(learner.weights[0], torch.zeros(3, 10))

@@ -55,7 +55,8 @@ def evaluate(
 ) -> dict[str, int]:
     """Try every entry once on every mechanism of the library (an exploration roll-out without
     noise, the controller acting, on ``robot``: default the first entry's arm) and record in
-    each entry's ``opens`` the mechanisms it opened; returns mechanism -> how many entries
+    each entry's ``opens`` the mechanisms it opened (and in what time, s); returns mechanism
+    -> how many entries
     opened it. One batch of L worlds per mechanism, in ``workers`` processes."""
     import torch
 
@@ -70,7 +71,7 @@ def evaluate(
     arm = load_robot(robot or library.entries[0].robot)
     engine = get(backend)
     for e in library.entries:
-        e.opens = []
+        e.opens = {}
     counts: dict[str, int] = {}
     L, M = len(library), config.policy.n_kernels
     for name, task in library.mechanisms().items():
@@ -95,9 +96,9 @@ def evaluate(
         finally:
             sim.close()
         opened = (result.success & (result.fault == FAULT_NONE)).tolist()
-        for e, ok in zip(library.entries, opened, strict=True):
+        for e, ok, t in zip(library.entries, opened, result.time_to_open.tolist(), strict=True):
             if ok:
-                e.opens.append(name)
+                e.opens[name] = round(float(t), 3)  # type: ignore[index]
         counts[name] = int(sum(opened))
     return counts
 

@@ -308,7 +308,9 @@ def _start_learner(
         from torchdoor.training.library import Library, prior_weights
 
         library = Library.load(config.learner.library)
-        prior, names = prior_weights(library, task, dims, config.policy.n_kernels)
+        prior, names = prior_weights(
+            library, task, dims, config.policy.n_kernels, config.learner.library_order
+        )
     learner = Learner(config, task.target, experiments, n_dims=dims, seed=seed, prior=prior)
     learner.prior_names = names
     if not resume:

@@ -406,6 +406,10 @@ class Learner:
         step, terminal = self.costs(r)
         w_applied = self.encode(r, plan)
         ok = torch.isfinite(w_applied).all(-1).all(-1) & torch.isfinite(step).all(-1)
+        offer = None  # every experiment offers its roll-out, but failed library tries (discard)
+        if self._library_rows is not None and self.cfg.learner.library_failed == "discard":
+            opened = r.success & (r.fault == FAULT_NONE)
+            offer = ~(self._library_rows & ~opened)
         self.sampler.add(
             torch.nan_to_num(w_applied),
             torch.nan_to_num(step, nan=1e6),
@@ -415,6 +419,7 @@ class Learner:
                 "phase": self._phase_table(r),
                 **({"force_cost": self.force_costs(r)} if self.cfg.costs.force_weight > 0 else {}),
             },
+            mask=offer,
         )
         new = self.pi2.update(self.sampler, self.features)
         found = self._stored_successes().any(-1)

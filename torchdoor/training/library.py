@@ -60,8 +60,9 @@ class LibraryEntry:
         mechanism: the source run's task file (as a mapping): the library's own mechanisms,
             on which every entry is tried once when the library is built (never read to
             choose an entry for a new mechanism).
-        opens: the library's mechanisms (task names) this entry opened in that trial, as an
-            exploration roll-out without noise (the controller acting): :func:`rank`'s cover.
+        opens: the library's mechanisms (task name -> time to open, s) this entry opened in
+            that trial, as an exploration roll-out without noise (the controller acting), what
+            :func:`rank` orders by.
     """
 
     name: str
@@ -77,7 +78,7 @@ class LibraryEntry:
     source: str
     weights: Tensor = field(repr=False)
     mechanism: dict[str, Any] = field(default_factory=dict, repr=False)
-    opens: list[str] | None = None
+    opens: dict[str, float] | None = None
 
     def record(self) -> dict[str, Any]:
         """The index record (everything but the weights)."""
@@ -238,17 +239,20 @@ def resolve(spec: Path | str) -> Path:
     return Path(text).expanduser()
 
 
-def rank(library: Library, task: TaskSpec) -> list[int]:
+def rank(library: Library, task: TaskSpec, order: str = "general") -> list[int]:
     """The order in which a task tries the library's entries (indices).
 
     Closest grasp first: the angle between gravity's direction in the entry's grasp frame and
-    in ``task``'s, in bins of :data:`SAME_GRASP_DEG`. Within a bin, where the library was
-    tried on its own mechanisms (``opens``), a greedy cover: first the entry that opened the
-    most of the library's mechanisms, then the one that opens the most of those not opened
-    yet by the entries before it (the best chance that one of the first tries opens a new
-    mechanism drawn like the library's); ties, and a library never tried, in the order of
-    typicality (a greedy facility-location order on the cosine similarity of the force
-    profiles: each next entry the one that most raises the summed best similarity)."""
+    in ``task``'s, in bins of :data:`SAME_GRASP_DEG`. Within a bin, where the library was tried
+    on its own mechanisms (``opens``; only those of entries in this library count):
+    ``general`` — the entries that opened the most of them first, ties by the shorter mean
+    time to open (the best estimate of the chance that an entry opens a new mechanism drawn
+    like the library's); ``cover`` — a greedy set cover: each next entry the one that opens
+    the most of the mechanisms the entries before it did not. Remaining ties, and a library
+    never tried, in the order of typicality (a greedy facility-location order on the cosine
+    similarity of the force profiles)."""
+    if order not in ("general", "cover"):
+        raise ValueError(f"order {order!r}: general or cover")
     if not library.entries:
         return []
     g = gravity_in_grasp(task)
@@ -260,28 +264,38 @@ def rank(library: Library, task: TaskSpec) -> list[int]:
     for i in range(len(library)):
         bins.setdefault(int(angle[i] // SAME_GRASP_DEG), []).append(i)
     universe = {e.task for e in library.entries}
-    order: list[int] = []
+    opens = {i: {k: v for k, v in (e.opens or {}).items() if k in universe}
+             for i, e in enumerate(library.entries)}  # fmt: skip
+    out: list[int] = []
     for b in sorted(bins):
-        order += _cover_order(bins[b], library, universe, position)
-    return order
+        members = bins[b]
+        if order == "general":
+
+            def key(i: int) -> tuple[float, float, int]:
+                times = list(opens[i].values())
+                return (-len(times), sum(times) / len(times) if times else 0.0, position[i])
+
+            out += sorted(members, key=key)
+        else:
+            out += _cover_order(members, opens, position)
+    return out
 
 
 def _cover_order(
-    members: list[int], library: Library, universe: set[str], position: dict[int, int]
+    members: list[int], opens: dict[int, dict[str, float]], position: dict[int, int]
 ) -> list[int]:
-    """Greedy set cover of ``universe`` by the entries ``members`` (their ``opens``)."""
-    opens = {i: set(library.entries[i].opens or ()) & universe for i in members}
+    """Greedy set cover by the entries ``members`` of the mechanisms they opened."""
     left, order, covered = list(members), [], set()
     while left:
-        best = max(left, key=lambda i: (len(opens[i] - covered), len(opens[i]), -position[i]))
+        best = max(left, key=lambda i: (len(set(opens[i]) - covered), len(opens[i]), -position[i]))
         order.append(best)
-        covered |= opens[best]
+        covered |= set(opens[best])
         left.remove(best)
     return order
 
 
 def prior_weights(
-    library: Library, task: TaskSpec, dims: int, n_kernels: int
+    library: Library, task: TaskSpec, dims: int, n_kernels: int, order: str = "general"
 ) -> tuple[Tensor, list[str]]:
     """The library's entries in ``task``'s base frame, in :func:`rank` order: (L, dims, M) and
     their names. A :class:`ConfigError` where an entry's kernel count differs from this run's."""
@@ -289,7 +303,7 @@ def prior_weights(
         if e.n_kernels != n_kernels:
             raise ConfigError(f"entry {e.name!r} has {e.n_kernels} kernels, this run "
                               f"policy.n_kernels={n_kernels}", source=library.path)  # fmt: skip
-    order = rank(library, task)
+    order = rank(library, task, order)
     if not order:
         return torch.zeros(0, dims, n_kernels), []
     stacked = torch.stack([to_base_frame(library.entries[i].weights, task, dims) for i in order])

@@ -122,6 +122,12 @@ class LearnerConfig:
             mechanism; each counts as a roll-out.
         library_noise: a library roll-out plays its entry plus the roll-out's exploration
             noise (``true``) or the entry alone (``false``).
+        library_order: the order of the tries (:func:`torchdoor.training.library.rank`):
+            ``general`` (the entries that opened most of the library's own mechanisms first)
+            or ``cover`` (a greedy cover of them).
+        library_failed: a library roll-out that did not open the mechanism is ``discard``-ed
+            from the importance sampler (the search goes on as if it had not been tried: a
+            useless entry costs its roll-out and no more) or ``keep``-t as any roll-out.
     """
 
     rollouts: int = 20
@@ -155,6 +161,8 @@ class LearnerConfig:
     library: str = "none"
     library_tries: int = 2
     library_noise: bool = False
+    library_order: Literal["general", "cover"] = "general"
+    library_failed: Literal["discard", "keep"] = "discard"
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
