@@ -44,7 +44,7 @@ def build_libraries(args: argparse.Namespace, tasks: list[str]) -> dict[tuple[st
             full.entries.pop()
     if not full.entries:
         raise SystemExit(f"no source run of {args.source_robot} in {args.runs}")
-    if args.rank == "cover":  # every entry tried once on the library's own mechanisms
+    if args.rank != "typical":  # every entry tried once on the library's own mechanisms
         from torchdoor.apps.library import evaluate
 
         counts = evaluate(full, args.source_robot, workers=args.workers)
@@ -80,6 +80,8 @@ def trial(args: argparse.Namespace, task: str, seed: int, variant: str,
     sets = [f"learner.rollouts={args.rollouts}", *args.set]
     if library is not None:
         sets.append(f"learner.library={library.resolve()}")
+        if args.rank != "typical":
+            sets.append(f"learner.library_order={args.rank}")
     config = load_config(DEFAULT_CONFIG, sets)
     result = run(load_task(task), config, args.experiments, args.workers, seed, folder,
                  progress=False, tensorboard=False, robot=load_robot(args.robot),
@@ -112,9 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--variants", nargs="+", default=["none", "loo", "unrelated"],
                    choices=["none", "loo", "unrelated"])  # fmt: skip
     p.add_argument("--take", choices=["opening", "policy"], default="opening")
-    p.add_argument("--rank", choices=["cover", "typical"], default="cover",
-                   help="the order of tries: what entries opened of the library (cover) or "
-                   "typicality alone")  # fmt: skip
+    p.add_argument("--rank", choices=["general", "cover", "typical"], default="general",
+                   help="the order of tries (learner.library_order, or typicality alone: the "
+                   "library not tried on its own mechanisms)")  # fmt: skip
     p.add_argument("-e", "--experiments", type=int, default=20)
     p.add_argument("-r", "--rollouts", type=int, default=20)
     p.add_argument("--workers", type=int, default=2)

@@ -177,3 +177,30 @@ def test_a_failed_library_try_is_discarded() -> None:
         assert learner.library_source.tolist() == [-1, 0]
         if failed == "discard":
             assert torch.equal(learner.weights[0], torch.zeros(3, 10))
+
+
+def test_sampled_picks_differ_per_experiment_and_never_repeat() -> None:
+    """``library_pick: sample``: each experiment draws its own entry (by score), never one it
+    tried, and the draws do not touch its noise stream."""
+    from rollout_results import synthetic_result
+
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=3, library_pick="sample"))
+    prior = torch.randn(4, 3, 10, generator=torch.Generator().manual_seed(2))
+    learner = Learner(cfg, 0.3, 6, seed=0, prior=prior)
+    learner.prior_scores = torch.tensor([9.0, 9.0, 9.0, 0.0])
+    plain = Learner(cfg, 0.3, 6, seed=0)
+    picks = []
+    for _ in range(3):
+        plan = learner.plan()
+        picks.append(learner._library_pick.clone())
+        played = plan.weights + plan.weight_noise
+        assert torch.allclose(played, prior[picks[-1]], atol=1e-6)
+        learner.learn_from(synthetic_result(torch.zeros(6, dtype=torch.bool), learner.T), plan)
+    table = torch.stack(picks, 1)  # (E, tries)
+    assert all(len(set(row.tolist())) == 3 for row in table)  # no entry twice
+    assert len({tuple(row.tolist()) for row in table}) > 1  # experiments draw their own
+    # the picks come from generators of their own: the noise streams moved as without a library
+    for _ in range(3):
+        plain.plan()
+    assert all(torch.equal(a.get_state(), b.get_state())
+               for a, b in zip(learner.generators, plain.generators, strict=True))  # fmt: skip

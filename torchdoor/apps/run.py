@@ -313,6 +313,10 @@ def _start_learner(
         )
     learner = Learner(config, task.target, experiments, n_dims=dims, seed=seed, prior=prior)
     learner.prior_names = names
+    if prior is not None:  # how many of this library's own mechanisms each entry opened
+        own = {e.task for e in library.entries}
+        opened = {e.name: len(set(e.opens or {}) & own) for e in library.entries}
+        learner.prior_scores = torch.tensor([float(opened[n]) for n in names])
     if not resume:
         return learner, 0.0
     if not ckpt_path.is_file():

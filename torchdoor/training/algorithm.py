@@ -64,13 +64,15 @@ class CycleRecord:
     progress (``rollout.progress: arm``) is measured against."""
 
 
-def experiment_seed(seed: int, experiment: int) -> int:
+def experiment_seed(seed: int, experiment: int, stream: int = 0) -> int:
     """The seed of experiment ``experiment``'s own noise stream in a run of ``seed``
     (``learner.streams: per_experiment``): numpy's SeedSequence of the pair, so streams of
-    neighbouring seeds and experiments are unrelated."""
+    neighbouring seeds and experiments are unrelated. ``stream`` > 0: another stream of the
+    same experiment (1: its library picks), unrelated to its noise."""
     import numpy as np
 
-    return int(np.random.SeedSequence([seed, experiment]).generate_state(1, dtype=np.uint64)[0])
+    key = [seed, experiment] if stream == 0 else [seed, experiment, stream]
+    return int(np.random.SeedSequence(key).generate_state(1, dtype=np.uint64)[0])
 
 
 class Learner:
@@ -102,6 +104,14 @@ class Learner:
         # library entries (L, D, M) base frame, in the order they are tried (torchdoor.library)
         self.prior = prior
         self.prior_names: list[str] = []  # the entries' names, set by whoever loaded them
+        # (L,) how many of the library's own mechanisms each entry opened (``library_pick``)
+        self.prior_scores: Tensor | None = None
+        self.seed = seed
+        self.library_tried = torch.zeros(
+            n_experiments, 0 if prior is None else len(prior), dtype=torch.bool
+        )
+        self.library_generators: list[torch.Generator] = []
+        self._library_pick = torch.full((n_experiments,), -1, dtype=torch.long)
         # per experiment: the entry whose roll-out first opened the mechanism (-1: none)
         self.library_source = torch.full((n_experiments,), -1, dtype=torch.long)
         self._library_rows: Tensor | None = None  # rows of the current plan playing an entry
@@ -207,11 +217,13 @@ class Learner:
                 tn[:, 3:] *= ratio
         self._library_rows = None
         if not greedy and self._library_entry() is not None:
-            # an experiment that has opened nothing plays library entry k: its noise is the
+            # an experiment that has opened nothing plays a library entry: its noise is the
             # offset from its weights to the entry, so the sample is the entry itself
             # (``library_noise``: the entry plus the exploration noise drawn for this roll-out)
             rows = self.found_at < 0
-            entry = self.prior[self._library_entry()]  # type: ignore[index]
+            picks = self._library_picks()
+            entry = self.prior[picks]  # type: ignore[index]  # (E, D, M)
+            self._library_pick = torch.where(rows, picks, -1)
             if self.cfg.learner.library_noise:
                 wn = torch.where(rows.view(-1, 1, 1), entry - self.weights + wn, wn)
             else:
@@ -226,11 +238,36 @@ class Learner:
         )
 
     def _library_entry(self) -> int | None:
-        """The library entry the next exploration roll-out plays, or None."""
+        """The index of the next exploration roll-out among the library tries, or None."""
         if self.prior is None:
             return None
         k = self.rollout_index
         return k if k < min(self.cfg.learner.library_tries, len(self.prior)) else None
+
+    def _library_picks(self) -> Tensor:
+        """The entry (E,) each experiment plays in this library try: the k-th in rank order
+        (``library_pick: first``), or drawn from the entries it has not tried, with
+        probabilities proportional to ``prior_scores + 1`` (``sample``), each experiment
+        from a generator of its own (seeded by (seed, e), apart from its noise stream)."""
+        k = self._library_entry()
+        assert k is not None and self.prior is not None
+        if self.cfg.learner.library_pick == "first":
+            return torch.full((self.E,), k, dtype=torch.long)
+        L = len(self.prior)
+        scores = self.prior_scores if self.prior_scores is not None else torch.zeros(L)
+        p = (scores.double() + 1.0).expand(self.E, L).clone()
+        p[self.library_tried] = 0.0
+        picks = [int(torch.multinomial(p[e], 1, generator=g)) for e, g in
+                 enumerate(self._library_generators())]  # fmt: skip
+        return torch.tensor(picks, dtype=torch.long)
+
+    def _library_generators(self) -> list[torch.Generator]:
+        if not self.library_generators:
+            self.library_generators = [
+                torch.Generator().manual_seed(experiment_seed(self.seed, e, stream=1))
+                for e in range(self.E)
+            ]
+        return self.library_generators
 
     def _greedy_plan(self) -> RolloutPlan:
         """The current weights with the sampler's phase tables, no noise (a fresh copy)."""
@@ -425,7 +462,9 @@ class Learner:
         found = self._stored_successes().any(-1)
         if self._library_rows is not None:  # first opened by a library entry's roll-out
             now = self._library_rows & (self.found_at < 0) & found
-            self.library_source = torch.where(now, self.rollout_index, self.library_source)
+            self.library_source = torch.where(now, self._library_pick, self.library_source)
+            played = self._library_pick >= 0
+            self.library_tried[played, self._library_pick[played]] = True
         self.found_at = torch.where(
             (self.found_at < 0) & found, self.rollout_index + 1, self.found_at
         )
@@ -589,6 +628,8 @@ class Learner:
             "found_at": self.found_at.clone(),
             "refine_scale": self.refine_scale.clone(),
             "library_source": self.library_source.clone(),
+            "library_tried": self.library_tried.clone(),
+            "library_generators": [g.get_state() for g in self.library_generators],
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -607,6 +648,12 @@ class Learner:
                 self.refine_scale = state["refine_scale"].clone()
             if "library_source" in state:
                 self.library_source = state["library_source"].clone()
+            if "library_tried" in state:
+                self.library_tried = state["library_tried"].clone()
+                saved = state.get("library_generators", [])
+                if saved:
+                    for g, st in zip(self._library_generators(), saved, strict=True):
+                        g.set_state(st)
             kept = state.get("incumbent_result")
             if kept is not None and set(kept) != set(RolloutResult.__dataclass_fields__):
                 kept = None  # an older release's record: re-run (a roll-out is deterministic)

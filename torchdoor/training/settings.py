@@ -125,6 +125,10 @@ class LearnerConfig:
         library_order: the order of the tries (:func:`torchdoor.training.library.rank`):
             ``general`` (the entries that opened most of the library's own mechanisms first)
             or ``cover`` (a greedy cover of them).
+        library_pick: which entry an experiment plays in a library try: ``first`` (the next
+            in rank order: every experiment the same) or ``sample`` (drawn among the entries
+            it has not tried, in proportion to how many of the library's own mechanisms each
+            opened, plus one).
         library_failed: a library roll-out that did not open the mechanism is ``discard``-ed
             from the importance sampler (the search goes on as if it had not been tried: a
             useless entry costs its roll-out and no more) or ``keep``-t as any roll-out.
@@ -163,6 +167,7 @@ class LearnerConfig:
     library_noise: bool = False
     library_order: Literal["general", "cover"] = "general"
     library_failed: Literal["discard", "keep"] = "discard"
+    library_pick: Literal["first", "sample"] = "first"
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
