@@ -35,7 +35,7 @@ learner:
   library_tries: 2      # first exploration roll-outs that play library entries while nothing opened (each counts)
   library_noise: false  # a library roll-out plays its entry alone (true: plus the roll-out's exploration noise)
   library_order: general  # tries: the entries that opened most of the library's own mechanisms first ("cover": a greedy cover)
-  library_pick: first    # the entry a try plays: the next in rank order ("sample": drawn per experiment by how much of the library it opened)
+  library_pick: sample   # the entry a try plays: drawn per experiment by how much of the library it opened ("first": the next in rank order)
   library_failed: discard  # a library try that did not open is dropped from the sampler ("keep": learned from, as any roll-out)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)

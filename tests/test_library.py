@@ -77,7 +77,7 @@ def test_rank_puts_the_closest_grasp_first() -> None:
 
 
 def test_the_learner_plays_entries_while_nothing_opened() -> None:
-    cfg = Config(learner=LearnerConfig(library="x", library_tries=2))
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=2, library_pick="first"))
     prior = torch.randn(3, 3, 10, generator=torch.Generator().manual_seed(1))
     learner = Learner(cfg, 0.3, 4, seed=0, prior=prior)
     plan = learner.plan()

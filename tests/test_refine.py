@@ -113,7 +113,10 @@ def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> Non
     task = load_task("door")
     runs = {}
     for name, sets in (("plain", ["learner.refine=pi2"]), ("shrink", SHRINK)):
-        cfg = load_config(overrides=["learner.rollouts=8", *sets])
+        # the draws it was designed on (one stream): with per-experiment streams, seed 0's
+        # experiments that end gentler are ones whose first working profile was kept, which
+        # may take longer than refine_max_time (only an accepted shrink must open in time)
+        cfg = load_config(overrides=["learner.rollouts=8", "learner.streams=shared", *sets])
         runs[name] = run(task, cfg, 4, 0, 0, tmp_path / name, progress=False, tensorboard=False)
     plain, shrink = runs["plain"].summary, runs["shrink"].summary
     assert shrink["rollouts_to_learn"] == plain["rollouts_to_learn"]

@@ -167,7 +167,7 @@ class LearnerConfig:
     library_noise: bool = False
     library_order: Literal["general", "cover"] = "general"
     library_failed: Literal["discard", "keep"] = "discard"
-    library_pick: Literal["first", "sample"] = "first"
+    library_pick: Literal["first", "sample"] = "sample"
 
     def __post_init__(self) -> None:
         require(self.rollouts >= 1, "rollouts", "must be >= 1")
