@@ -16,7 +16,8 @@ Two checkouts that print the same hashes learned the same thing bit for bit. Com
 
 This release's hashes (defaults: one noise stream per experiment, no library), the reference for
 the next restructuring: ``benchmarks/reference/bit_identity_<robot>.json`` (lwr4, iiwa, panda),
-``python benchmarks/bit_identity.py --robot iiwa --compare benchmarks/reference/bit_identity_iiwa.json``.
+``python benchmarks/bit_identity.py --robot iiwa --compare
+benchmarks/reference/bit_identity_iiwa.json``.
 
 To hash another checkout (say the commit before a change) without installing it, point
 ``PYTHONPATH`` and ``TORCHDOOR_HOME`` at it:
