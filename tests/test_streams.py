@@ -24,7 +24,7 @@ def _run(folder: Path, experiments: int, streams: str) -> tuple[dict, list]:
 @pytest.mark.slow
 def test_an_experiment_is_the_same_alone_and_among_others(tmp_path: Path) -> None:
     alone, h1 = _run(tmp_path / "alone", 1, "per_experiment")
-    among, h4 = _run(tmp_path / "among", 4, "per_experiment")
+    among, h4 = _run(tmp_path / "among", 8, "per_experiment")  # the main job's 8
     assert torch.equal(alone["weights"][0], among["weights"][0])
     assert [h["terminal_cost"][0].item() for h in h1] == [h["terminal_cost"][0].item() for h in h4]
     assert alone["rollouts_to_learn"][0] == among["rollouts_to_learn"][0]
