@@ -11,13 +11,17 @@ and prints one SHA-256 per run over everything the run learned and recorded:
 
 Two checkouts that print the same hashes learned the same thing bit for bit. Compare with
 ``--compare FILE`` (a ``--out`` JSON of an earlier run); the exit code is 1 on any difference.
+The hashes hold within one environment: ``--out`` records the versions of torch, numpy,
+PyBullet, pytorch-kinematics and MuJoCo beside them, and a comparison that differs says where
+the reference's packages were others (another numpy, say, may round the same code otherwise).
 
     python benchmarks/bit_identity.py --out /tmp/after.json --compare /tmp/before.json
 
 This release's hashes (defaults: one noise stream per experiment, no library), the reference for
 the next restructuring: ``benchmarks/reference/bit_identity_<robot>.json`` (lwr4, iiwa, panda),
 ``python benchmarks/bit_identity.py --robot iiwa --compare
-benchmarks/reference/bit_identity_iiwa.json``.
+benchmarks/reference/bit_identity_iiwa.json``; MuJoCo's (``--backend mujoco``, the LWR4):
+``benchmarks/reference/bit_identity_mujoco.json``.
 
 To hash another checkout (say the commit before a change) without installing it, point
 ``PYTHONPATH`` and ``TORCHDOOR_HOME`` at it:
@@ -102,6 +106,10 @@ def run_hash(task_arg: str, args: argparse.Namespace) -> tuple[str, float]:
         from torchdoor.robots import load_robot
 
         kwargs["robot"] = load_robot(args.robot)
+    if args.backend != "pybullet":
+        if "backend" not in inspect.signature(run).parameters:
+            raise SystemExit("this checkout has no --backend (torchdoor.apps.run.run takes none)")
+        kwargs["backend"] = args.backend
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
         run(load_task(task_arg), config, args.experiments, args.workers, args.seed, Path(tmp),
@@ -114,6 +122,24 @@ def run_hash(task_arg: str, args: argparse.Namespace) -> tuple[str, float]:
     return h.hexdigest(), time.monotonic() - t0
 
 
+PACKAGES = ("torch", "numpy", "pybullet", "pytorch_kinematics", "mujoco")
+ENVIRONMENT_KEY = "_environment"
+
+
+def environment() -> dict[str, str]:
+    """The versions of the packages a run's numbers depend on (and Python's): two machines
+    with other versions may round differently, so hashes compare within one environment."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": sys.version.split()[0]}
+    for name in PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS)
@@ -122,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--robot", default=None, help="robot name or file (default: the LWR4)")
+    p.add_argument("--backend", default="pybullet", help="the engine (pybullet, mujoco)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", type=Path, default=None, help="write the hashes here (JSON)")
     p.add_argument("--compare", type=Path, default=None, help="an earlier --out to compare with")
@@ -134,8 +161,9 @@ def main(argv: list[str] | None = None) -> int:
         digest, seconds = run_hash(task, args)
         hashes[task] = digest
         print(f"{Path(task).stem:<16} {digest[:16]}  ({seconds:.0f} s)", flush=True)
+    env = environment()
     if args.out is not None:
-        args.out.write_text(json.dumps(hashes, indent=2) + "\n")
+        args.out.write_text(json.dumps({**hashes, ENVIRONMENT_KEY: env}, indent=2) + "\n")
     if args.compare is None:
         return 0
     before = json.loads(args.compare.read_text())
@@ -144,6 +172,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{same} of {len(hashes)} runs identical to {args.compare}")
     for t in differ:
         print(f"  differs: {t}")
+    was = before.get(ENVIRONMENT_KEY)
+    if differ and was != env:
+        changed = sorted(k for k in env if (was or {}).get(k) != env[k])
+        print(
+            f"  note: {args.compare} was made with other packages ({', '.join(changed)}: "
+            f"{was or 'not recorded'} there, {env} here); hash the commit before the change "
+            "on this machine instead (PYTHONPATH=... TORCHDOOR_HOME=..., see above)"
+        )
     return 1 if differ else 0
 
 

@@ -15,6 +15,7 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
     python benchmarks/protocol_cost.py --paths python plugin --repeats 2  # the two inner loops
     python benchmarks/protocol_cost.py --checkouts /tmp/before /tmp/after  # two checkouts
     python benchmarks/protocol_cost.py --backends pybullet mujoco  # two engines
+    python benchmarks/protocol_cost.py --backends pybullet mujoco --whole  # whole protocols
 
 With ``--paths A B`` it times the protocol on each inner-loop path (``physics.inner_loop``) side
 by side in one run: every task on its own, the paths in turn (A B, then B A for the next task or
@@ -23,6 +24,8 @@ path, their ratio (A / B) and whether the learning records agree. ``--checkouts 
 same with two source checkouts (say this release and a change to it), each running its own
 ``benchmarks/protocol.py`` with ``PYTHONPATH`` and ``TORCHDOOR_HOME`` pointed at it (a checkout
 needs its step plugin built in place: ``pip install -e .`` there, or a copy of the ``.so``).
+With ``--whole`` each variant runs the whole protocol (every task) in one ``protocol.py``
+process, its workers started once, as a user runs it: one wall time per variant and repeat.
 """
 
 from __future__ import annotations
@@ -159,6 +162,9 @@ def compare_paths(args: argparse.Namespace) -> None:
         a, b = args.paths
         variants = {p: ([f"physics.inner_loop={p}"], None, ()) for p in args.paths}
         what = "two inner-loop paths"
+    if args.whole:
+        compare_whole(args, variants, what, a, b)
+        return
     rows, totals, same = [], {a: 0.0, b: 0.0}, True
     turn = 0
     for _ in range(args.repeats):
@@ -191,6 +197,47 @@ def compare_paths(args: argparse.Namespace) -> None:
               f"{'yes' if agree else 'NO'} |")  # fmt: skip
     print(f"\ntotal: {a} {totals[a]:.0f} s, {b} {totals[b]:.0f} s, {a} / {b} = "
           f"{totals[a] / totals[b]:.2f}; learning records agree on every task: {same}")  # fmt: skip
+
+
+def compare_whole(
+    args: argparse.Namespace,
+    variants: dict[str, tuple[list[str], Path | None, tuple[str, ...]]],
+    what: str,
+    a: str,
+    b: str,
+) -> None:
+    """``--whole``: the whole protocol (every task, one seed) in one ``protocol.py`` process
+    per variant, as a user runs it (its workers start once for every task), the variants in
+    turn (A B, then B A on the next repeat); per repeat the two wall times and their ratio,
+    and per task the learning of each."""
+    walls: dict[str, list[float]] = {a: [], b: []}
+    learned: dict[str, dict[str, tuple]] = {a: {}, b: {}}
+    for rep in range(args.repeats):
+        for v in (a, b) if rep % 2 == 0 else (b, a):
+            sets, checkout, extra = variants[v]
+            records, wall, _ = run_protocol(
+                args, list(args.tasks), [*args.set, *sets], None, checkout, extra
+            )
+            walls[v].append(wall)
+            learned[v] = {r["task"]: _learning(r) for r in records}
+    print(
+        f"one-seed protocol on {what}, seed {args.seed}, {args.robot or 'lwr4'}, "
+        f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, tasks "
+        f"{' '.join(args.tasks)}, settings {args.set}; each cell the whole protocol in one "
+        "protocol.py process (start-up included)\n"
+    )
+    print(f"| repeat | {a} (s) | {b} (s) | {a} / {b} |")
+    print("|---|---:|---:|---:|")
+    for i, (wa, wb) in enumerate(zip(walls[a], walls[b], strict=True)):
+        print(f"| {i + 1} | {wa:.1f} | {wb:.1f} | {wa / wb:.2f} |")
+    ta, tb = sum(walls[a]), sum(walls[b])
+    print(f"\ntotal: {a} {ta:.0f} s, {b} {tb:.0f} s, {a} / {b} = {ta / tb:.2f}\n")
+    print(f"| task | learned, mean roll-outs to learn ({a}; {b}) | records agree |")
+    print("|---|---|---|")
+    for task in sorted(learned[a]):
+        la, lb = learned[a][task], learned[b].get(task)
+        sb = _summary(lb) if lb is not None else "-"
+        print(f"| {task} | {_summary(la)}; {sb} | {'yes' if la == lb else 'no'} |")
 
 
 def main() -> None:
@@ -227,6 +274,12 @@ def main() -> None:
     )
     ap.add_argument(
         "--repeats", type=int, default=1, help="with --paths, --checkouts or --backends: rounds"
+    )
+    ap.add_argument(
+        "--whole",
+        action="store_true",
+        help="with --paths, --checkouts or --backends: each variant runs every task in one "
+        "protocol.py process (the protocol as run), instead of one process per task",
     )
     args = ap.parse_args()
     if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):

@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from torchdoor.phase import auxiliary_phase, pad_after, phase_at_distance
+from torchdoor.phase import auxiliary_phase, inverse_costs, pad_after, phase_at_distance
 from torchdoor.rbf import canonical_phase
 
 DT = torch.float64
@@ -119,6 +119,25 @@ def test_auxiliary_phase_eq22():
         auxiliary_phase(s3, c3, v3)
     with pytest.raises(ValueError):
         auxiliary_phase(s3, c3, v3, fallback=fb[:, :2])
+
+
+def test_auxiliary_phase_with_precomputed_inverse_costs_is_the_same_to_the_bit():
+    """The agent computes ``1 / c`` once per roll-out (:func:`inverse_costs`) and asks for a
+    phase every outer step with a subset of the valid entries: the same bits as without."""
+    g = torch.Generator().manual_seed(3)
+    s = torch.rand(5, 10, generator=g)
+    c = torch.rand(5, 10, generator=g) + 0.05
+    valid = torch.rand(5, 10, generator=g) > 0.3
+    c[~valid] = -1.0
+    inv = inverse_costs(c, valid)
+    fb = torch.full((5,), 0.5)
+    for _ in range(5):
+        subset = valid & (torch.rand(5, 10, generator=g) > 0.4)
+        plain = auxiliary_phase(s, c, subset, fallback=fb)
+        fast = auxiliary_phase(s, c, subset, fallback=fb, inverse_cost=inv)
+        assert torch.equal(plain, fast)
+    with pytest.raises(ValueError, match="> 0"):
+        inverse_costs(torch.tensor([[1.0, 0.0]]), torch.tensor([[True, True]]))
 
 
 def test_pad_after():

@@ -210,3 +210,35 @@ def test_dtype_preserved_and_shape_errors():
         quat.exp(torch.zeros(2, 4))
     with pytest.raises(ValueError):
         quat.rotate(q, torch.zeros(3, 4))
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_product_is_the_written_out_hamilton_product_to_the_bit(dtype: torch.dtype) -> None:
+    """The outer-product form of :func:`quat.multiply` rounds as the sixteen products summed
+    left to right (``w1 w2 - x1 x2 - y1 y2 - z1 z2``, ...) and broadcasts as they do."""
+    g = torch.Generator().manual_seed(4)
+    q1 = torch.randn(50, 1, 4, generator=g, dtype=dtype)
+    q2 = torch.randn(3, 4, generator=g, dtype=dtype)
+    w1, x1, y1, z1 = q1.unbind(-1)
+    w2, x2, y2, z2 = q2.unbind(-1)
+    written = torch.stack(
+        (
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ),
+        dim=-1,
+    )
+    assert torch.equal(quat.multiply(q1, q2), written)
+    assert torch.equal(quat.conjugate(q1), torch.cat((q1[..., :1], -q1[..., 1:]), dim=-1))
+
+
+def test_log_without_tiny_rotations_takes_the_short_path_to_the_same_bits() -> None:
+    """A batch with no rotation tiny enough for the series skips it: the same numbers as the
+    rows of a batch that needs it."""
+    g = torch.Generator().manual_seed(5)
+    q = quat.normalize(torch.randn(20, 4, generator=g))
+    tiny = quat.exp(torch.tensor([[1e-6, 0.0, 0.0]]))
+    mixed = quat.log(torch.cat([q, tiny]))
+    assert torch.equal(quat.log(q), mixed[:-1])

@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-__all__ = ["auxiliary_phase", "pad_after", "phase_at_distance"]
+__all__ = ["auxiliary_phase", "inverse_costs", "pad_after", "phase_at_distance"]
 
 
 def phase_at_distance(nu: Tensor, nu_table: Tensor, s_table: Tensor) -> Tensor:
@@ -68,7 +68,11 @@ def phase_at_distance(nu: Tensor, nu_table: Tensor, s_table: Tensor) -> Tensor:
 
 
 def auxiliary_phase(
-    s_j: Tensor, terminal_cost: Tensor, valid: Tensor, fallback: Tensor | None = None
+    s_j: Tensor,
+    terminal_cost: Tensor,
+    valid: Tensor,
+    fallback: Tensor | None = None,
+    inverse_cost: Tensor | None = None,
 ) -> Tensor:
     """Auxiliary phase of eq. (22): phase estimates averaged with weights ``1 / c_{t,j}``.
 
@@ -84,6 +88,10 @@ def auxiliary_phase(
     fallback : Tensor, shape (E,) or (E, Q), or None
         Returned for experiments without any valid roll-out (e.g. the nominal time-based
         phase). If None, such experiments raise ValueError.
+    inverse_cost : Tensor, shape (E, L), or None
+        ``1 / c_t`` at (at least) every valid entry, computed once by a caller that asks
+        for many phases of the same stored roll-outs with ``valid`` a subset of theirs
+        (:func:`inverse_costs`, which checks the costs): the same result, fewer operations.
 
     Returns
     -------
@@ -99,13 +107,12 @@ def auxiliary_phase(
     out_shape = (EL[0], *s_j.shape[2:])
     if fallback is not None and fallback.shape != out_shape:
         raise ValueError(f"fallback must have shape {out_shape}, got {tuple(fallback.shape)}")
-    c = terminal_cost.to(s_j.dtype)
-    if bool((valid & ~(c > 0)).any()):
-        raise ValueError("terminal costs of valid roll-outs must be > 0 for eq. (22)")
     any_valid = valid.any(-1)
     if fallback is None and not bool(any_valid.all()):
         raise ValueError("some experiment has no valid roll-out and no fallback was given")
-    inv = torch.where(valid, 1.0 / torch.where(valid, c, torch.ones_like(c)), torch.zeros_like(c))
+    if inverse_cost is None:
+        inverse_cost = inverse_costs(terminal_cost.to(s_j.dtype), valid)
+    inv = torch.where(valid, inverse_cost.to(s_j.dtype), torch.zeros_like(inverse_cost))
     if s_j.ndim == 3:
         inv = inv.unsqueeze(-1)
         any_valid = any_valid.unsqueeze(-1)
@@ -116,6 +123,15 @@ def auxiliary_phase(
     if fallback is None:
         return sa
     return torch.where(any_valid, sa, fallback.to(sa.dtype))
+
+
+def inverse_costs(terminal_cost: Tensor, valid: Tensor) -> Tensor:
+    """The weights ``1 / c_{t,j}`` (E, L) of eq. (22) at the ``valid`` (E, L) entries (1
+    elsewhere); raises ValueError where a valid entry's terminal cost is not > 0."""
+    c = terminal_cost
+    if bool((valid & ~(c > 0)).any()):
+        raise ValueError("terminal costs of valid roll-outs must be > 0 for eq. (22)")
+    return 1.0 / torch.where(valid, c, torch.ones_like(c))
 
 
 def pad_after(signal: Tensor, lengths: Tensor) -> Tensor:

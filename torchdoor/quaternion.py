@@ -55,6 +55,22 @@ def identity(
     return q
 
 
+# The Hamilton product's 16 terms: component c of q1 * q2 is the sum, left to right, of
+# sign[c, i] * q1[a] * q2[b] with (a, b) = divmod(_TERMS[c, i], 4).
+_TERMS = torch.tensor([[0, 5, 10, 15], [1, 4, 11, 14], [2, 7, 8, 13], [3, 6, 9, 12]])
+_SIGNS = ((1, -1, -1, -1), (1, 1, 1, -1), (1, -1, 1, 1), (1, 1, -1, 1))
+_CONJUGATE = (1, -1, -1, -1)
+_constants: dict[tuple, Tensor] = {}
+
+
+def _constant(values: tuple, like: Tensor) -> Tensor:
+    """``values`` as a tensor of ``like``'s dtype and device (made once per dtype and device)."""
+    key = (values, like.dtype, like.device)
+    if key not in _constants:
+        _constants[key] = torch.tensor(values, dtype=like.dtype, device=like.device)
+    return _constants[key]
+
+
 def multiply(q1: Tensor, q2: Tensor) -> Tensor:
     """Hamilton product ``q1 * q2``.
 
@@ -68,26 +84,24 @@ def multiply(q1: Tensor, q2: Tensor) -> Tensor:
     Tensor, shape (broadcast(...), 4)
         ``q1 * q2``; as rotations, apply ``q2`` first then ``q1``
         (``to_matrix(q1 * q2) == to_matrix(q1) @ to_matrix(q2)``).
+
+    Notes
+    -----
+    All 16 products in one outer product, each component their signed sum left to right:
+    ``w = w1 w2 - x1 x2 - y1 y2 - z1 z2`` to the last bit (``a - b`` is ``a + (-b)`` in IEEE
+    arithmetic), in a handful of tensor operations instead of thirty.
     """
     _check_last(q1, 4, "q1")
     _check_last(q2, 4, "q2")
-    w1, x1, y1, z1 = q1.unbind(-1)
-    w2, x2, y2, z2 = q2.unbind(-1)
-    return torch.stack(
-        (
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ),
-        dim=-1,
-    )
+    products = (q1.unsqueeze(-1) * q2.unsqueeze(-2)).flatten(-2)  # (..., 16): [a * 4 + b]
+    terms = products[..., _TERMS.to(products.device)] * _constant(_SIGNS, products)
+    return terms[..., 0] + terms[..., 1] + terms[..., 2] + terms[..., 3]
 
 
 def conjugate(q: Tensor) -> Tensor:
     """Quaternion conjugate ``{eta, -epsilon}``, shape (..., 4): inverse of a unit quaternion."""
     _check_last(q, 4, "q")
-    return torch.cat((q[..., :1], -q[..., 1:]), dim=-1)
+    return q * _constant(_CONJUGATE, q)
 
 
 def normalize(q: Tensor, eps: float = 1e-12) -> Tensor:
@@ -122,12 +136,14 @@ def log(q: Tensor) -> Tensor:
     the direction of the result is that of ``eps`` (the two short ways are equally long).
     """
     _check_last(q, 4, "q")
-    sign = torch.where(q[..., :1] < 0, -torch.ones_like(q[..., :1]), torch.ones_like(q[..., :1]))
-    q = q * sign
+    q = torch.where(q[..., :1] < 0, -q, q)  # the short way: -q where w < 0
     w = q[..., 0]
     v = q[..., 1:]
     n2 = (v * v).sum(-1)
     small = n2 < _SERIES_THRESHOLD_SQ
+    if not bool(small.any()):  # no series needed: the same numbers, a third of the operations
+        n = torch.sqrt(n2)
+        return (torch.atan2(n, w) / n).unsqueeze(-1) * v
     n_safe = torch.sqrt(torch.where(small, torch.ones_like(n2), n2))
     w_safe = torch.where(small, w, torch.ones_like(w))  # w > 0 whenever small (unit q)
     x2 = n2 / (w_safe * w_safe)

@@ -23,7 +23,7 @@ from torch import Tensor
 from torchdoor.config import require
 from torchdoor.controller import clip_norm
 from torchdoor.interface import RolloutPlan  # re-exported: the agent runs one
-from torchdoor.phase import auxiliary_phase, phase_at_distance
+from torchdoor.phase import auxiliary_phase, inverse_costs, phase_at_distance
 from torchdoor.rbf import RBFBasis
 
 
@@ -157,6 +157,9 @@ class Agent:
         self.prev_travel = torch.zeros(K)
         self.prev_moving = torch.zeros(K, dtype=torch.bool)
         self.any_valid = bool(plan.valid.any())
+        if self.any_valid and policy.phase_alignment:  # what (22) reuses every outer step
+            self._inverse_cost = inverse_costs(plan.terminal_cost, plan.valid)
+            self._reach = plan.nu_table[..., -1]  # (K, L): how far each stored roll-out went
         w = plan.weights if plan.greedy else plan.weights + plan.weight_noise
         self.w = w
         self.face_normal = face_normal if policy.hold_face != "whole" else None
@@ -185,8 +188,10 @@ class Agent:
         if self.cfg.phase_alignment and self.any_valid:
             p = self.plan
             s_j = phase_at_distance(self.nu, p.nu_table, p.s_table)
-            covered = p.valid & (p.nu_table[..., -1] >= self.nu.unsqueeze(-1))
-            s_a = auxiliary_phase(s_j, p.terminal_cost, covered, fallback=s_time)
+            covered = p.valid & (self._reach >= self.nu.unsqueeze(-1))
+            s_a = auxiliary_phase(
+                s_j, p.terminal_cost, covered, fallback=s_time, inverse_cost=self._inverse_cost
+            )
         else:
             s_a = s_time
         if self.s_prev is not None:

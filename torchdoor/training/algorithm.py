@@ -613,17 +613,20 @@ class Learner:
         return [learned_after(zip(idx, mat[:, e].tolist(), strict=True)) for e in range(self.E)]
 
     def state_dict(self) -> dict[str, Any]:
+        """The learner's state as plain containers of tensors (``torch.save`` it at once: the
+        history's tensors are shared, not copied, so that a checkpoint per cycle costs no
+        copy of a history that grows every cycle)."""
         return {
             "weights": self.weights.clone(),
             "sampler": self.sampler.state_dict(),
             "generator": self.generator.get_state(),
             "generators": [g.get_state() for g in self.generators],
             "rollout_index": self.rollout_index,
-            "history": [dataclasses.asdict(h) for h in self.history],
-            "incumbent": dataclasses.asdict(self.incumbent),
+            "history": [_fields(h) for h in self.history],
+            "incumbent": _fields(self.incumbent),
             "has_incumbent": self.has_incumbent.clone(),
             "incumbent_result": (
-                None if self.incumbent_result is None else dataclasses.asdict(self.incumbent_result)
+                None if self.incumbent_result is None else _fields(self.incumbent_result)
             ),
             "found_at": self.found_at.clone(),
             "refine_scale": self.refine_scale.clone(),
@@ -658,6 +661,12 @@ class Learner:
             if kept is not None and set(kept) != set(RolloutResult.__dataclass_fields__):
                 kept = None  # an older release's record: re-run (a roll-out is deterministic)
             self.incumbent_result = None if kept is None else RolloutResult(**kept)
+
+
+def _fields(record: Any) -> dict[str, Any]:
+    """A dataclass of tensors (and dicts of them) as a dict of its fields, the tensors shared
+    (``dataclasses.asdict`` would deep-copy every one)."""
+    return {f.name: getattr(record, f.name) for f in dataclasses.fields(record)}
 
 
 def _select_plan(mask: Tensor, a: RolloutPlan, b: RolloutPlan) -> RolloutPlan:

@@ -349,9 +349,11 @@ class MuJoCoWorlds:
         big = np.take_along_axis(quat, np.abs(quat).argmax(1)[:, None], 1)
         quat *= np.where(big < 0, -1.0, 1.0)
         jac = r[:, L["jacobian"]].reshape(-1, 6, n)
-        as32 = torch.float32
-        return (torch.tensor(r[:, L["tool"]], dtype=as32), torch.tensor(quat, dtype=as32),
-                torch.tensor(jac, dtype=as32))  # fmt: skip
+        # numpy's float64 -> float32 rounds as torch's does (to nearest): the same tensors as
+        # torch.tensor(x, dtype=float32), without its slower conversion
+        f32 = np.float32
+        return (torch.from_numpy(r[:, L["tool"]].astype(f32)), torch.from_numpy(quat.astype(f32)),
+                torch.from_numpy(jac.astype(f32)))  # fmt: skip
 
     def _grip_wrench(self, k: int) -> np.ndarray:
         """The weld's force and torque on the grip body (6,) N, N m, world frame: what the arm
