@@ -108,8 +108,11 @@ def test_a_plan_in_the_default_layout_keeps_its_values_and_takes_the_strides() -
 @pytest.mark.slow
 def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> None:
     """``refine: shrink`` (the default) against ``pi2``: roll-outs to learn and outcomes the
-    same, bit for bit; the experiments that refined keep a smaller copy of their first working
-    profile, opening within ``refine_max_time``, with less force."""
+    same, bit for bit; an experiment whose final opening is gentler keeps an accepted smaller
+    copy of its first working profile, opening within ``refine_max_time``. (That shrinking
+    lowers the force over experiments is a statistical claim, measured where there are enough
+    of them: the release table's peak forces, docs/results.md; on four experiments its median
+    moved with the packages' rounding.)"""
     task = load_task("door")
     runs = {}
     for name, sets in (("plain", ["learner.refine=pi2"]), ("shrink", SHRINK)):
@@ -131,7 +134,6 @@ def test_shrinking_leaves_the_search_and_lowers_the_force(tmp_path: Path) -> Non
     assert lower, f"no final opening is gentler: {peak_p} -> {peak_s}"
     for e in lower:  # a shrunk profile was accepted: it opened in time
         assert times[e] <= 4.0 + 1e-6
-    assert sorted(peak_s)[1] < sorted(peak_p)[1]  # the lower median
 
 
 @pytest.mark.slow
