@@ -112,7 +112,8 @@ def auxiliary_phase(
         raise ValueError("some experiment has no valid roll-out and no fallback was given")
     if inverse_cost is None:
         inverse_cost = inverse_costs(terminal_cost.to(s_j.dtype), valid)
-    inv = torch.where(valid, inverse_cost.to(s_j.dtype), torch.zeros_like(inverse_cost))
+    inverse_cost = inverse_cost.to(s_j.dtype)
+    inv = torch.where(valid, inverse_cost, torch.zeros_like(inverse_cost))
     if s_j.ndim == 3:
         inv = inv.unsqueeze(-1)
         any_valid = any_valid.unsqueeze(-1)
