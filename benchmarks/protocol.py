@@ -128,12 +128,28 @@ def run_one(
         ],
         "target": task.target,
         "explore_faults": int(sum(int((r.fault != 0).sum()) for r in h)),
+        # the same by kind (torchdoor.interface.FAULT_NAMES): {name: count}
+        "explore_fault_kinds": fault_kinds(h),
         # each experiment's final greedy roll-out: peak / RMS force, ... (torchdoor.effort)
         "final_greedy_effort": res.summary["final_greedy_effort"],
         "wall_time_s": time.monotonic() - t0,
     }
     path.write_text(json.dumps(record))
     return record
+
+
+def fault_kinds(history: list[Any]) -> dict[str, int]:
+    """How many exploration roll-outs of ``history`` (the learner's cycles) ended in each kind
+    of fault, by :data:`torchdoor.interface.FAULT_NAMES` (kinds that never occurred left out)."""
+    from torchdoor.interface import FAULT_NAMES
+
+    counts: dict[str, int] = {}
+    for r in history:
+        for code in r.fault.tolist():
+            if code != 0:
+                name = FAULT_NAMES.get(int(code), f"fault {int(code)}")
+                counts[name] = counts.get(name, 0) + 1
+    return counts
 
 
 @dataclass(frozen=True)
@@ -270,10 +286,19 @@ def table(records: list[dict[str, Any]], R: int) -> str:
         p90s = f"{p90:.0f}" if p90 <= R else f">{R}"
         wall = sum(r["wall_time_s"] for r in rs)
         faults = sum(r["explore_faults"] for r in rs)
+        by_kind: dict[str, int] = {}
+        for r in rs:
+            for kind, count in r.get("explore_fault_kinds", {}).items():
+                by_kind[kind] = by_kind.get(kind, 0) + count
+        fault_cell = f"{faults}" + (
+            " (" + ", ".join(f"{v} {k}" for k, v in sorted(by_kind.items())) + ")"
+            if by_kind
+            else ""
+        )
         lines.append(
             f"| {name} | {k}/{n} | {100 * lo:.0f}–{100 * hi:.0f} % | {m:.2f} ({mlo:.2f}–{mhi:.2f})"
             f" | {p90s} | {kinds.count('never opened')} | {kinds.count('opened, not learned')} | "
-            f"{kinds.count('learned, lost')} | {faults} | {wall:.0f} s |"
+            f"{kinds.count('learned, lost')} | {fault_cell} | {wall:.0f} s |"
         )
     return "\n".join(lines)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-from protocol import diagnose, slow_experiments, summary_row
+from protocol import diagnose, fault_kinds, slow_experiments, summary_row, table
 
 
 def _record() -> dict:
@@ -66,3 +66,24 @@ def test_the_diagnosis_names_every_slow_experiment() -> None:
     assert (
         "cabinet_door s7 e1: learned at 4" in text and "cabinet_door s7 e2: learned at None" in text
     )
+
+
+def test_exploration_faults_are_counted_by_kind_and_shown_in_the_table() -> None:
+    import torch
+
+    from torchdoor.interface import FAULT_GRASP, FAULT_JOINT_LIMIT, FAULT_NAMES
+
+    class Cycle:  # what fault_kinds reads of a learner's cycle record: (E,) fault codes
+        def __init__(self, codes: list[int]) -> None:
+            self.fault = torch.tensor(codes)
+
+    history = [Cycle([0, FAULT_JOINT_LIMIT, 0]), Cycle([FAULT_JOINT_LIMIT, FAULT_GRASP, 0])]
+    kinds = fault_kinds(history)
+    assert kinds == {FAULT_NAMES[FAULT_JOINT_LIMIT]: 2, FAULT_NAMES[FAULT_GRASP]: 1}
+    record = {**_record(), "task": "t", "wall_time_s": 1.0, "explore_faults": 3,
+              "explore_fault_kinds": kinds}  # fmt: skip
+    row = table([record], R=6).splitlines()[-1]
+    assert "| 3 (1 grasp slipped, 2 joint limit reached) |" in row
+    # a record written before the kinds were kept still tabulates
+    del record["explore_fault_kinds"]
+    assert "| 3 | 1 s |" in table([record], R=6).splitlines()[-1]
