@@ -2,8 +2,10 @@
 that does not contain it, side by side.
 
 Source runs (``--runs``: run folders or a folder holding them, e.g. a report's ``trials/``) of
-the arm ``--source-robot`` make the libraries; each task of ``--tasks`` is then learned on
-``--robot`` at each seed of ``--seeds`` in the variants of ``--variants``:
+the arm ``--source-robot`` make the libraries (or ``--library``: the entries of a built library,
+e.g. the shipped ``default``, with what each opened when it was built); each task of
+``--tasks`` is then learned on ``--robot`` at each seed of ``--seeds`` in the variants of
+``--variants``:
 
 * ``none``: no library (the paper's method);
 * ``loo``: leave-one-out, every source run but the task's own;
@@ -16,6 +18,7 @@ tasks. Trials are kept in ``--out`` and reused when rerun (a summary.json there 
 
     python benchmarks/library_study.py --runs runs/release/trials --source-robot lwr4 \\
         --seeds 0 --out runs/library-study
+    python benchmarks/library_study.py --library default --seeds 0 --out runs/library-study
 """
 
 from __future__ import annotations
@@ -37,14 +40,20 @@ def build_libraries(args: argparse.Namespace, tasks: list[str]) -> dict[tuple[st
     from torchdoor.tasks.schema import load_task
     from torchdoor.training.library import Library
 
-    full = Library()
-    for folder in run_folders(args.runs):
-        entry = full.add_run(folder, args.take)
-        if entry.robot != args.source_robot:
-            full.entries.pop()
-    if not full.entries:
-        raise SystemExit(f"no source run of {args.source_robot} in {args.runs}")
-    if args.rank != "typical":  # every entry tried once on the library's own mechanisms
+    if args.library is not None:  # a built library: its entries, with what each opened
+        full = Library([e for e in Library.load(args.library).entries
+                        if e.robot == args.source_robot])  # fmt: skip
+        if not full.entries:
+            raise SystemExit(f"no entry of {args.source_robot} in the library {args.library}")
+    else:
+        full = Library()
+        for folder in run_folders(args.runs):
+            entry = full.add_run(folder, args.take)
+            if entry.robot != args.source_robot:
+                full.entries.pop()
+        if not full.entries:
+            raise SystemExit(f"no source run of {args.source_robot} in {args.runs}")
+    if args.rank != "typical" and args.library is None:  # each entry tried on the mechanisms
         from torchdoor.apps.library import evaluate
 
         counts = evaluate(full, args.source_robot, workers=args.workers)
@@ -105,7 +114,10 @@ def cell(summaries: list[dict[str, Any]], rollouts: int) -> tuple[str, float | N
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--runs", type=Path, nargs="+", required=True, help="source run folders")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--runs", type=Path, nargs="+", help="source run folders")
+    source.add_argument("--library", help="a built library instead (a folder, default or "
+                        "default:<robot>): its entries and what each opened")  # fmt: skip
     p.add_argument("--source-robot", default="lwr4", help="the arm of the source runs")
     p.add_argument("--robot", default="lwr4", help="the arm that learns")
     p.add_argument("--backend", default="pybullet", help="the world it learns in")
