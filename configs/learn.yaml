@@ -33,10 +33,10 @@ learner:
   refine_max_time: 4.0  # s: "shrink" keeps only candidates that open within this time (0 = within the episode)
   library: none         # a policy library to start from: none (the paper's method), default, default:<robot> or a folder
   library_tries: 2      # first exploration roll-outs that play library entries while nothing opened (each counts)
-  library_noise: false  # a library roll-out plays its entry alone (true: plus the roll-out's exploration noise)
+  library_noise: true   # a library roll-out plays its entry plus the roll-out's exploration noise (false: the entry alone)
   library_order: general  # tries: the entries that opened most of the library's own mechanisms first ("cover": a greedy cover)
   library_pick: sample   # the entry a try plays: drawn per experiment by how much of the library it opened ("first": the next in rank order)
-  library_failed: discard  # a library try that did not open is dropped from the sampler ("keep": learned from, as any roll-out)
+  library_failed: keep  # a library try that did not open is learned from, as any roll-out ("discard": dropped from the sampler)
 controller:
   kp: 50.0              # paper: Kp = 50 I  (N per m/s)
   ko: 0.5               # paper: Ko = 50 I; here the torque law (11) of tasks that learn torques, see README

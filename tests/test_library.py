@@ -77,7 +77,8 @@ def test_rank_puts_the_closest_grasp_first() -> None:
 
 
 def test_the_learner_plays_entries_while_nothing_opened() -> None:
-    cfg = Config(learner=LearnerConfig(library="x", library_tries=2, library_pick="first"))
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=2, library_pick="first",
+                                       library_noise=False))  # fmt: skip
     prior = torch.randn(3, 3, 10, generator=torch.Generator().manual_seed(1))
     learner = Learner(cfg, 0.3, 4, seed=0, prior=prior)
     plan = learner.plan()
@@ -90,6 +91,28 @@ def test_the_learner_plays_entries_while_nothing_opened() -> None:
     learner.rollout_index = 2  # past library_tries: exploration noise as without a library
     explore = learner.plan()
     assert not torch.allclose(explore.weights + explore.weight_noise, prior[2].expand(4, 3, 10))
+
+
+def test_a_library_try_explores_about_its_entry() -> None:
+    """``library_noise`` (the default): a try plays its entry plus the exploration noise the
+    roll-out draws without a library (the same stream, the same draw), time noise included;
+    an experiment that has opened its mechanism explores about its own weights again."""
+    from rollout_results import synthetic_result
+
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=2, library_pick="first"))
+    assert cfg.learner.library_noise and cfg.learner.library_failed == "keep"
+    prior = torch.randn(3, 3, 10, generator=torch.Generator().manual_seed(1))
+    learner = Learner(cfg, 0.3, 4, seed=0, prior=prior)
+    plain = Learner(Config(), 0.3, 4, seed=0)
+    plan, ref = learner.plan(), plain.plan()
+    assert torch.allclose(plan.weights + plan.weight_noise, prior[0] + ref.weight_noise)
+    assert torch.equal(plan.time_noise, ref.time_noise)
+    assert not torch.equal(ref.weight_noise, torch.zeros_like(ref.weight_noise))
+    opened = torch.tensor([True, False, False, False])
+    learner.learn_from(synthetic_result(opened, learner.T), plan)  # kept: all four stored
+    assert learner.sampler.valid.any(-1).all()
+    learner.plan()
+    assert learner._library_pick.tolist() == [-1, 1, 1, 1]  # the opened one: no entry
 
 
 def test_library_setting_makes_folders_absolute(tmp_path: Path, monkeypatch) -> None:
@@ -184,7 +207,8 @@ def test_sampled_picks_differ_per_experiment_and_never_repeat() -> None:
     tried, and the draws do not touch its noise stream."""
     from rollout_results import synthetic_result
 
-    cfg = Config(learner=LearnerConfig(library="x", library_tries=3, library_pick="sample"))
+    cfg = Config(learner=LearnerConfig(library="x", library_tries=3, library_pick="sample",
+                                       library_noise=False))  # fmt: skip
     prior = torch.randn(4, 3, 10, generator=torch.Generator().manual_seed(2))
     learner = Learner(cfg, 0.3, 6, seed=0, prior=prior)
     learner.prior_scores = torch.tensor([9.0, 9.0, 9.0, 0.0])

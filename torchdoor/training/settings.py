@@ -121,7 +121,8 @@ class LearnerConfig:
             entries (in :func:`torchdoor.training.library.rank` order) while it has not opened the
             mechanism; each counts as a roll-out.
         library_noise: a library roll-out plays its entry plus the roll-out's exploration
-            noise (``true``) or the entry alone (``false``).
+            noise (``true``: a try is an exploration roll-out about the entry instead of about
+            the current weights) or the entry alone (``false``).
         library_order: the order of the tries (:func:`torchdoor.training.library.rank`):
             ``general`` (the entries that opened most of the library's own mechanisms first)
             or ``cover`` (a greedy cover of them).
@@ -129,9 +130,11 @@ class LearnerConfig:
             in rank order: every experiment the same) or ``sample`` (drawn among the entries
             it has not tried, in proportion to how many of the library's own mechanisms each
             opened, plus one).
-        library_failed: a library roll-out that did not open the mechanism is ``discard``-ed
-            from the importance sampler (the search goes on as if it had not been tried: a
-            useless entry costs its roll-out and no more) or ``keep``-t as any roll-out.
+        library_failed: a library roll-out that did not open the mechanism is ``keep``-t in
+            the importance sampler as any roll-out (with ``library_noise``: an exploration
+            sample like the others, its cost weighing it) or ``discard``-ed (the search goes on
+            as if it had not been tried: a useless entry costs its roll-out and teaches
+            nothing).
     """
 
     rollouts: int = 20
@@ -164,9 +167,9 @@ class LearnerConfig:
     refine_max_time: float = 4.0
     library: str = "none"
     library_tries: int = 2
-    library_noise: bool = False
+    library_noise: bool = True
     library_order: Literal["general", "cover"] = "general"
-    library_failed: Literal["discard", "keep"] = "discard"
+    library_failed: Literal["discard", "keep"] = "keep"
     library_pick: Literal["first", "sample"] = "sample"
 
     def __post_init__(self) -> None:
