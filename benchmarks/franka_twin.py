@@ -72,6 +72,7 @@ def main() -> None:
     args = p.parse_args()
 
     from torchdoor.apps.run import run
+    from torchdoor.backends.franka.engine import arm_overrides
     from torchdoor.backends.franka.twin import Twin, free_loopback
     from torchdoor.robots import load_robot
     from torchdoor.tasks.schema import load_task
@@ -82,9 +83,7 @@ def main() -> None:
     rows = []
     for name in args.tasks:
         task = load_task(name)
-        config = load_config(
-            DEFAULT_CONFIG, [f"learner.rollouts={args.rollouts}", "rollout.progress=arm"]
-        )
+        config = load_config(DEFAULT_CONFIG, arm_overrides([f"learner.rollouts={args.rollouts}"]))
         folder = args.out / f"{name}-s{args.seed}"
         host = free_loopback()
         t0 = time.perf_counter()

@@ -291,3 +291,25 @@ def test_a_nonfinite_tool_point_or_wrench_is_a_fault(block: SharedBlock) -> None
     loop = TorqueLoop(block, _limits(), _Motion())
     _tick(loop, np.zeros(N), np.zeros(N), ee=(np.nan, 0.0, 0.5))
     assert block.fault[0] == FAULT_NONFINITE
+
+
+def test_a_run_on_a_real_arm_is_judged_by_the_arm_with_its_margin(tmp_path, capsys) -> None:
+    """``--backend franka`` sets ``rollout.progress: arm`` and the chosen ``arm_margin``
+    (:data:`ARM_MARGIN`) unless the command sets them; the run folder's config.yaml says so
+    (written before the arm is reached: nothing listens at the address here)."""
+    import yaml
+
+    from torchdoor.apps.learn import main
+    from torchdoor.backends.franka.engine import ARM_MARGIN, arm_overrides
+
+    assert arm_overrides([]) == ["rollout.progress=arm", f"rollout.arm_margin={ARM_MARGIN}"]
+    assert arm_overrides(["rollout.arm_margin=0.05"]) == ["rollout.arm_margin=0.05",
+                                                          "rollout.progress=arm"]  # fmt: skip
+    for extra, margin in (([], ARM_MARGIN), (["--set", "rollout.arm_margin=0.05"], 0.05)):
+        run = tmp_path / f"run{margin}"
+        code = main(["--backend", "franka", "--robot", "fr3", "--host", "127.0.0.254",
+                     "--logdir", str(run), "--rollouts", "1", "--experiments", "1",
+                     "--no-progress", *extra])  # fmt: skip
+        assert code != 0 and "cannot reach the arm at 127.0.0.254" in capsys.readouterr().err
+        rollout = yaml.safe_load((run / "config.yaml").read_text())["config"]["rollout"]
+        assert rollout["progress"] == "arm" and rollout["arm_margin"] == margin

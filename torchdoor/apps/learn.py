@@ -308,10 +308,10 @@ def main(argv: list[str] | None = None) -> int:
             overrides = list(args.overrides)
             if args.rollouts is not None:
                 overrides.append(f"learner.rollouts={args.rollouts}")
-            if args.backend == "franka" and not any(
-                o.startswith("rollout.progress=") for o in overrides
-            ):  # a real door has no encoder: the arm measures the progress
-                overrides.append("rollout.progress=arm")
+            if args.backend == "franka":  # no encoder on a real door: the arm measures progress
+                from torchdoor.backends.franka.engine import arm_overrides
+
+                overrides = arm_overrides(overrides)
             config = load_config(args.config, overrides)
             run_file = _run_config(args.config)  # --config RUN/config.yaml repeats that run
             saved_task = run_file.get("task")

@@ -23,6 +23,25 @@ from torchdoor.tasks.schema import TaskSpec
 ROBOTS = ("fr3",)
 """The arms libfranka 0.21 (franky-control 2) speaks to; a Panda needs libfranka 0.9.x."""
 
+ARM_MARGIN = 0.15
+"""``rollout.arm_margin`` on a real arm: the arm calls a mechanism open 15 % past its target.
+Chosen on the seven shipped tasks at seeds 0-4 (LWR4, MuJoCo, 20 x 20: on every task the arm's
+call and the mechanism's joint agree on at least 99.0 % of the roll-outs, 99.65 % of 28,000);
+seeds 5-9: 99.56 %, six tasks at 99.5 % or more, the door 98.3 % (the arm-only estimator's blind
+spot, which no margin moves: docs/method.md)."""
+
+
+def arm_overrides(overrides: list[str]) -> list[str]:
+    """``overrides`` (``KEY=VALUE`` settings) with what a run on a real arm needs where they do
+    not say otherwise: progress measured by the arm alone (a real door has no encoder), with
+    :data:`ARM_MARGIN`."""
+    out = list(overrides)
+    if not any(o.startswith("rollout.progress=") for o in out):
+        out.append("rollout.progress=arm")
+    if not any(o.startswith("rollout.arm_margin=") for o in out):
+        out.append(f"rollout.arm_margin={ARM_MARGIN}")
+    return out
+
 
 class SequentialSimulator:
     """The learner's simulator on one arm: the rows of a plan one after another, each a
