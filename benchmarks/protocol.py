@@ -31,6 +31,12 @@ time) — per task, then one line per such experiment.
     python benchmarks/protocol.py --tasks door cabinet_door --seeds 0 1 2 3 4 --out /tmp/p
     python benchmarks/protocol.py --tasks configs/tasks/variants --seeds 0 1 -e 10
     python benchmarks/protocol.py --robot iiwa --tasks knob_door --out /tmp/p --diagnose 6
+    python benchmarks/protocol.py --backend mujoco --jobs 2 --workers 0 --out /tmp/p
+
+With ``--jobs N`` the (task, seed) records run N at a time, each in a process of its own (with
+``--workers 0``, its E worlds batched in that process: one torch outer step for all of them,
+what MuJoCo's cheap physics step is fastest with). Every record is the same whatever runs
+beside it (each experiment has its own noise stream; the worker layout changes no bit).
 """
 
 from __future__ import annotations
@@ -329,6 +335,64 @@ def effort_table(records: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _start_job() -> None:
+    """A ``--jobs`` process: one torch thread, as the CLIs (the cores to the other jobs)."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _report(rec: dict[str, Any]) -> None:
+    print(
+        f"{rec['task']} s{rec['seed']}: {sum(x is not None for x in rec['rollouts_to_learn'])}"
+        f"/{len(rec['kinds'])} learned, {rec['wall_time_s']:.0f} s",
+        flush=True,
+    )
+
+
+def run_records(cells: list[tuple[str, int]], args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The records of ``cells`` ((task, seed) pairs) in their order: in this process with its
+    worker processes started once for all (``--jobs 1``), or ``args.jobs`` cells at a time in
+    processes of their own. Each record is written to ``args.out`` as it finishes, so a failed
+    or interrupted run keeps them (a rerun skips them)."""
+    if args.jobs <= 1:
+        from torchdoor.backends.workers import SharedSimulator
+
+        factory = None
+        if args.backend != "pybullet":
+            from torchdoor.backends import get
+
+            factory = get(args.backend).factory
+        shared = SharedSimulator(args.workers, worlds=factory)  # started once, for every record
+        records = []
+        try:
+            for task, seed in cells:
+                records.append(run_one(task, seed, args, args.out, shared))
+                _report(records[-1])
+        finally:
+            shared.close()
+        return records
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    done: dict[int, dict[str, Any]] = {}
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(args.jobs, mp_context=context, initializer=_start_job) as pool:
+        futures = {pool.submit(run_one, t, s, args, args.out): i for i, (t, s) in enumerate(cells)}
+        for fut in as_completed(futures):
+            task, seed = cells[futures[fut]]
+            try:
+                done[futures[fut]] = fut.result()
+            except BrokenProcessPool as err:
+                raise SystemExit(
+                    f"protocol.py: the job process running {task} seed {seed} died ({err}); "
+                    f"the {len(done)} records finished are in {args.out}, a rerun skips them"
+                ) from err
+            _report(done[futures[fut]])
+    return [done[i] for i in range(len(cells))]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument(
@@ -338,6 +402,9 @@ def main() -> None:
     ap.add_argument("-e", "--experiments", type=int, default=20)
     ap.add_argument("-r", "--rollouts", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="records run at once, each in its own process"
+    )
     ap.add_argument("--config", type=Path, default=None)
     ap.add_argument("--robot", default=None, help="the arm (configs/robots name or YAML; lwr4)")
     ap.add_argument("--backend", default="pybullet", help="the engine (pybullet, mujoco)")
@@ -356,26 +423,7 @@ def main() -> None:
     torch.set_num_threads(1)  # as the CLIs: the learner's small tensors, the cores to the workers
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
-    records = []
-    from torchdoor.backends.workers import SharedSimulator
-
-    factory = None
-    if args.backend != "pybullet":
-        from torchdoor.backends import get
-
-        factory = get(args.backend).factory
-    # worker processes start once, for every record
-    shared = SharedSimulator(args.workers, worlds=factory)
-    for task in expand(args.tasks):
-        for seed in args.seeds:
-            rec = run_one(task, seed, args, args.out, shared)
-            print(
-                f"{rec['task']} s{seed}: {sum(x is not None for x in rec['rollouts_to_learn'])}"
-                f"/{len(rec['kinds'])} learned, {rec['wall_time_s']:.0f} s",
-                flush=True,
-            )
-            records.append(rec)
-    shared.close()
+    records = run_records([(t, s) for t in expand(args.tasks) for s in args.seeds], args)
     print(
         f"\nrobot {args.robot or 'lwr4'}, seeds {args.seeds}, {args.experiments} x "
         f"{args.rollouts}, settings {args.set}\n"

@@ -16,6 +16,7 @@ and the peak summed PSS (MiB), against the issue's budget (5 min, 2 GB). Linux o
     python benchmarks/protocol_cost.py --checkouts /tmp/before /tmp/after  # two checkouts
     python benchmarks/protocol_cost.py --backends pybullet mujoco  # two engines
     python benchmarks/protocol_cost.py --backends pybullet mujoco --whole  # whole protocols
+    python benchmarks/protocol_cost.py --backends pybullet mujoco --whole --workers 0 --jobs 2
 
 With ``--paths A B`` it times the protocol on each inner-loop path (``physics.inner_loop``) side
 by side in one run: every task on its own, the paths in turn (A B, then B A for the next task or
@@ -104,7 +105,7 @@ def run_protocol(
     folder = contextlib.nullcontext(str(keep)) if keep is not None else None
     with folder or tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, str(protocol), "--tasks", *tasks, "--seeds", str(args.seed)]
-        cmd += ["--workers", str(args.workers), "--out", out]
+        cmd += ["--workers", str(args.workers), "--jobs", str(args.jobs), "--out", out]
         cmd += ["-e", str(args.experiments), "-r", str(args.rollouts), *extra]
         for s in sets:
             cmd += ["--set", s]
@@ -185,8 +186,8 @@ def compare_paths(args: argparse.Namespace) -> None:
             rows.append((task, order, walls, {v: _summary(learned[v]) for v in (a, b)}, agree))
     print(
         f"one-seed protocol on {what}, seed {args.seed}, {args.robot or 'lwr4'}, "
-        f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, settings "
-        f"{args.set}; each cell one protocol.py process (start-up included)\n"
+        f"{args.workers} workers x {args.jobs} jobs, {args.experiments} x {args.rollouts} per "
+        f"task, settings {args.set}; each cell one protocol.py process (start-up included)\n"
     )
     print(f"| task | order | {a} (s) | {b} (s) | {a} / {b} | learned, mean roll-outs to learn "
           f"({a}; {b}) | records agree |")  # fmt: skip
@@ -222,9 +223,9 @@ def compare_whole(
             learned[v] = {r["task"]: _learning(r) for r in records}
     print(
         f"one-seed protocol on {what}, seed {args.seed}, {args.robot or 'lwr4'}, "
-        f"{args.workers} workers, {args.experiments} x {args.rollouts} per task, tasks "
-        f"{' '.join(args.tasks)}, settings {args.set}; each cell the whole protocol in one "
-        "protocol.py process (start-up included)\n"
+        f"{args.workers} workers x {args.jobs} jobs, {args.experiments} x {args.rollouts} per "
+        f"task, tasks {' '.join(args.tasks)}, settings {args.set}; each cell the whole "
+        "protocol in one protocol.py process (start-up included)\n"
     )
     print(f"| repeat | {a} (s) | {b} (s) | {a} / {b} |")
     print("|---|---:|---:|---:|")
@@ -245,6 +246,9 @@ def main() -> None:
     ap.add_argument("--tasks", nargs="+", default=FIVE)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="protocol.py --jobs: records run at once (processes)"
+    )
     ap.add_argument("-e", "--experiments", type=int, default=20)
     ap.add_argument("-r", "--rollouts", type=int, default=20)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -293,8 +297,8 @@ def main() -> None:
     size = f"{args.experiments} x {args.rollouts}"
     arm = args.robot or "lwr4"
     print(
-        f"one-seed protocol, seed {args.seed}, {arm}, {args.workers} workers, {size} per task, "
-        f"settings {args.set}\n"
+        f"one-seed protocol, seed {args.seed}, {arm}, {args.workers} workers x {args.jobs} "
+        f"jobs, {size} per task, settings {args.set}\n"
     )
     print("| task | learned | wall time |")
     print("|---|---|---|")
