@@ -97,6 +97,7 @@ def run_one(
             Path(tmp),
             progress=False,
             tensorboard=False,
+            figures=False,  # the folder is discarded
             simulator=shared,
             robot=robot,
             **({"backend": args.backend} if args.backend != "pybullet" else {}),

@@ -379,3 +379,20 @@ def test_hparams_keep_their_types(tmp_path: Path) -> None:
     assert values["learner.elitist"].bool_value is False
     assert values["policy.n_kernels"].number_value == 12
     assert values["damping"].string_value == "[2.0, 1.0]"
+
+
+def test_a_run_without_figures_writes_the_same_results_and_no_figure(tmp_path: Path) -> None:
+    """``run(figures=False)`` (what benchmarks/protocol.py asks: it discards the folder) gives
+    the same summary and policy, and draws neither Fig. 2 nor Fig. 4."""
+    task, cfg = load_task("drawer"), _quick_config(2)
+    kw = {"progress": False, "tensorboard": False, "backend": "mujoco"}
+    drawn = run(task, cfg, 2, 0, 0, tmp_path / "drawn", **kw)
+    bare = run(task, cfg, 2, 0, 0, tmp_path / "bare", figures=False, **kw)
+    assert sorted(p.name for p in (tmp_path / "drawn").glob("*.png")) == [
+        "fig2_terminal_cost.png", "fig4_force_profiles.png"]  # fmt: skip
+    assert list((tmp_path / "bare").glob("*.png")) == []
+    for key in ("rollouts_to_learn", "final_greedy_success", "success_rate"):
+        assert bare.summary[key] == drawn.summary[key]
+    a = torch.load(tmp_path / "drawn" / "policy.pt", weights_only=True)
+    b = torch.load(tmp_path / "bare" / "policy.pt", weights_only=True)
+    assert torch.equal(a["weights"], b["weights"])

@@ -392,13 +392,15 @@ def _write_results(
     summary: dict[str, Any],
     writer: Any,
     robot: RobotSpec,
+    figures: bool = True,
 ) -> None:
-    """``summary.json``, ``policy.pt``, the paper's Fig. 2 and Fig. 4, and the hparams entry."""
+    """``summary.json``, ``policy.pt``, the paper's Fig. 2 and Fig. 4 (with ``figures``), and
+    the hparams entry."""
     from torchdoor.apps import monitor
 
     atomic_write_text(json.dumps(summary, indent=2) + "\n", logdir / "summary.json")
     save_policy(learner, task, config, logdir / "policy.pt", robot)
-    if learner.history:
+    if learner.history and figures:
         monitor.save_figure(
             monitor.cost_figure(learner.history, f"{task.name}: terminal cost"),
             logdir / "fig2_terminal_cost.png",
@@ -457,13 +459,15 @@ def run(
     robot: RobotSpec | None = None,
     backend: str = "pybullet",
     backend_options: dict[str, Any] | None = None,
+    figures: bool = True,
 ) -> RunResult:
     """Learn ``task`` in ``experiments`` independent experiments; write logs to ``logdir``.
 
     ``robot``: the arm (a robot file, :func:`torchdoor.robots.load_robot`; default the LWR4).
     ``backend``: the engine the worlds run in (:func:`torchdoor.backends.get`), built with
     ``backend_options`` (a real arm's ``host`` and ``grasp``; the run folder is added as
-    ``folder`` for the franka backend, which keeps the grasp there).
+    ``folder`` for the franka backend, which keeps the grasp there). ``figures=False`` leaves
+    out Fig. 2 and Fig. 4 (a benchmark that discards the folder need not draw them).
 
     Interrupted (Ctrl-C or SIGTERM), it keeps the last cycle boundary in ``checkpoint.pt`` and
     raises :class:`KeyboardInterrupt` telling how to continue (``resume=True``).
@@ -483,7 +487,8 @@ def run(
     _writable_folder(logdir)
     with hold_run_folder(logdir):
         return _run_held(task, config, experiments, workers, seed, logdir, resume, progress,
-                         tensorboard, simulator, robot, engine, backend, options)  # fmt: skip
+                         tensorboard, simulator, robot, engine, backend, options,
+                         figures=figures)  # fmt: skip
 
 
 def _run_held(
@@ -501,6 +506,7 @@ def _run_held(
     engine: Any,
     backend: str,
     backend_options: dict[str, Any],
+    figures: bool = True,
 ) -> RunResult:
     """:func:`run` in a run folder this process holds."""
     learner, elapsed_before = _start_learner(
@@ -557,7 +563,7 @@ def _run_held(
             f"saved. Continue with: python -m torchdoor.learn --resume {logdir}"
         )
     summary = summarize(learner, task, seed, ckpt.elapsed(), workers, robot)
-    _write_results(logdir, learner, task, config, summary, writer, robot)
+    _write_results(logdir, learner, task, config, summary, writer, robot, figures)
     if writer is not None:
         writer.close()
     return RunResult(summary=summary, learner=learner, logdir=logdir)
