@@ -19,11 +19,13 @@ lies in ``[min_radius, max_radius]`` (0.15–1.5 m) are hinge evidence, and the 
 principal axis of ``M = sum |dp| u u^T`` over them (``u = delta_perp / |delta_perp|``): the path
 the grip travelled about each axis. Until
 the hinge has ``min_evidence`` of such path (5 mm), the opening reads 0 (a turned handle is not
-an open door). And the grip's displacement across the hinge since the grasp bounds the angle: a
-panel turned by ``theta`` at the steps' mean radius ``R`` moved it ``2 R sin(theta / 2)``, so
-the opening reads at most ``chord_slack`` (1.2) times the angle that displacement allows: a
-rotation of the tool that did not carry the grip so far (a handle turned, the grasp's give, a
-push inside the latch's play) is no opening, whatever a learner's policy makes of it.
+an open door). And the grip's displacement across the hinge over the hinge-evidence steps
+(their ``dp`` summed: a handle's press, lift or twist before or between them does not count)
+bounds the angle: a panel turned by ``theta`` at the steps' mean radius ``R`` moved it
+``2 R sin(theta / 2)``, so the opening reads at most ``chord_slack`` (1.2) times the angle that
+displacement allows: a rotation of the tool that did not carry the grip so far on a hinge's
+path (a handle turned or re-pressed, the grasp's give, a push inside the latch's play) is no
+opening, whatever a learner's policy makes of it.
 
 A drawer's or a sliding door's opening is the tool's displacement since the grasp
 along the principal direction of its translation increments (``sum dp dp^T``): a handle's own
@@ -82,6 +84,7 @@ class ArmProgress:
         self.moment = torch.zeros(K, 3, 3, dtype=torch.float64)
         self.evidence = torch.zeros(K, dtype=torch.float64)
         self.radius_sum = torch.zeros(K, dtype=torch.float64)  # evidence-weighted radii
+        self.hinge_shift = torch.zeros(K, 3, dtype=torch.float64)  # dp summed over evidence
         self.progress = torch.zeros(K, dtype=torch.float64)
         self.axis = torch.zeros(K, 3, dtype=torch.float64)
 
@@ -111,14 +114,16 @@ class ArmProgress:
             self.evidence = self.evidence + w
             self.radius_sum = self.radius_sum + w * radius
             self.moment = self.moment + w[:, None, None] * u[:, :, None] * u[:, None, :]
+            self.hinge_shift = self.hinge_shift + torch.where(hinge[:, None], dp, 0.0)
             a = _principal_axis(self.moment)
             rel = multiply(quat, conjugate(self.quat0))
             twist = 2.0 * torch.atan2((rel[:, 1:] * a).sum(-1), rel[:, 0])
             twist = torch.remainder(twist + torch.pi, 2 * torch.pi) - torch.pi
-            # the grip's displacement across the hinge bounds the angle: a panel turned by theta
-            # at radius R moved it 2 R sin(theta / 2); a handle's turn or the grasp's give that
-            # rotates the tool without moving it so far is no opening
-            shift = pos - self.pos0
+            # the grip's displacement across the hinge on the hinge's own steps bounds the
+            # angle: a panel turned by theta at radius R moved it 2 R sin(theta / 2); a handle's
+            # turn or press, or the grasp's give, that rotates the tool without carrying it so
+            # far on a hinge's path is no opening
+            shift = self.hinge_shift
             chord = (shift - (shift * a).sum(-1, keepdim=True) * a).norm(dim=-1)
             radius_mean = self.radius_sum / self.evidence.clamp_min(1e-12)
             by_chord = 2.0 * torch.asin((chord / (2.0 * radius_mean)).clamp(max=1.0))
