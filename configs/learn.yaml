@@ -56,6 +56,9 @@ controller:
   force_on_translation: true  # with torques: (6) pushes only while the tool translates (a knob turned in place is no translation)
   null_stiffness: 5.0   # posture keeping (12), N m/rad
   null_damping: 0.5
+  limit_gain: 0.0       # joint-limit avoidance, N m at a fault threshold (0 = off, the paper)
+  limit_margin: 0.3     # rad inside the thresholds where it acts
+  limit_space: nullspace  # nullspace: under the tool's wrench (12); joint: the wrench yields near a limit
   torques: false        # the paper's tasks needed forces only
 policy:
   n_kernels: 10

@@ -617,6 +617,7 @@ GAPS = [
     ("costs.control_weight=-1", "costs.control_weight"),  # successes could cost more than faults
     ("controller.null_damping=-1", "controller.null_damping"),  # caught, but named null_stiffness
     ("controller.n_off=0", "controller.n_off"),  # caught, but named controller.n_on
+    ("controller.limit_space=cartesian", "controller.limit_space"),
 ]
 
 

@@ -714,3 +714,46 @@ def test_limit_avoidance_in_the_outer_step_moves_no_tool(kin64: ArmKinematics) -
     tau_null = (N.transpose(-1, -2) @ tau.unsqueeze(-1)).squeeze(-1)
     wrench = torch.linalg.pinv(J.transpose(-1, -2)) @ tau_null.unsqueeze(-1)
     assert wrench.abs().max() < 1e-3 * tau.abs().max()
+
+
+@pytest.mark.parametrize("space", ["nullspace", "joint"])
+def test_the_outer_step_adds_the_limit_avoidance_where_limit_space_says(
+    kin64: ArmKinematics, space: str
+) -> None:
+    """``controller.limit_space``: the outer step's ``tau_c`` holds ``N^T`` times the avoidance
+    torque (``nullspace``: no tool wrench) or the torque itself (``joint``: the joint pushed
+    back whatever the tool's wrench), on top of ``J^T [F; M]``; gain 0 adds nothing."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from torchdoor.controller import ControllerConfig, limit_torque
+    from torchdoor.interface import RolloutConfig
+    from torchdoor.rollout.outer_step import OuterStep
+    from torchdoor.rollout.protocol import ArmLimits
+
+    q = torch.tensor([[0.3, 1.9, -0.4, -1.9, 0.5, 1.8, 0.2]], dtype=torch.float64)
+    _, _, J = kin64.forward_and_jacobian(q)
+    wrench = torch.tensor([[3.0, -2.0, 1.0, 0.1, 0.0, -0.2]], dtype=torch.float64)
+    ones = np.ones(7)
+    worlds = SimpleNamespace(
+        limits=ArmLimits(-2.0 * ones, 2.0 * ones, ones, 50 * ones),
+        robot=SimpleNamespace(speed_guard_damping=ones),
+        q_grasp=q.numpy(),
+        task=SimpleNamespace(target=0.3),
+    )
+    rollout = RolloutConfig(joint_limit_margin=0.0)
+
+    def law(**kw: object) -> tuple[np.ndarray, np.ndarray]:
+        step = OuterStep(worlds, rollout, ControllerConfig(**kw), ones)  # type: ignore[arg-type]
+        return step.joint_law(J, wrench, q.numpy())
+
+    plain, n_t = law(limit_space=space)
+    tau, _ = law(limit_gain=5.0, limit_space=space)
+    lim = limit_torque(q, -2.0 * torch.ones(7, dtype=torch.float64),
+                       2.0 * torch.ones(7, dtype=torch.float64), 0.3, 5.0).numpy()  # fmt: skip
+    assert np.abs(lim).sum() > 1.0  # joints 2, 4 and 6 are within the margin
+    expected = n_t[0] @ lim[0] if space == "nullspace" else lim[0]
+    np.testing.assert_allclose(tau[0] - plain[0], expected, atol=1e-12)
+    if space == "joint":  # joint 2 (1.9 rad, 0.1 from its limit) is pushed back as it is
+        assert tau[0, 1] - plain[0, 1] < -1.0

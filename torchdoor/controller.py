@@ -23,6 +23,8 @@ from torch.linalg import vector_norm  # Tensor.norm's kernel without its Python 
 from torchdoor import quaternion as quat
 from torchdoor.config import require
 
+LIMIT_SPACES = ("nullspace", "joint")  # where the joint-limit avoidance acts (limit_space)
+
 
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -61,12 +63,15 @@ class ControllerConfig:
             zero once the motion stops. Where the controller applies torques (``torques``),
             the term grows only while the tool itself translates (the moving test on ``speed``
             alone).
-        limit_gain: joint-limit avoidance in the null space (N m at a limit; 0 = off, the
-            paper's (12)): each joint within ``limit_margin`` of a fault threshold is pushed
-            back by ``limit_gain * rho**2`` (rho = 1 - distance / margin), projected by the
-            same ``N^T`` as the posture torque, so the tool's wrench is untouched
-            (:func:`limit_torque`).
+        limit_gain: joint-limit avoidance (N m at a limit; 0 = off, the paper's (12)): each
+            joint within ``limit_margin`` of a fault threshold is pushed back by
+            ``limit_gain * rho**2`` (rho = 1 - distance / margin) (:func:`limit_torque`).
         limit_margin: the band (rad) inside a joint's fault thresholds where the avoidance acts.
+        limit_space: where the avoidance acts. ``nullspace``: projected by the same ``N^T`` as
+            the posture torque, so the tool's wrench is untouched (a 7-joint arm has one
+            null-space direction: it cannot hold a joint that the tool's own motion drives to
+            its limit). ``joint``: on each joint as it is, so near a limit the tool's wrench
+            yields to it (a compliant arm gives way rather than fault).
         force_on_translation: where the controller applies torques (``torques``), its force
             (6) acts only while the tool itself translates (the moving test on ``speed`` alone,
             as for ``ki``); the torque (11) follows the combined test. ``False``: (6) acts
@@ -97,6 +102,7 @@ class ControllerConfig:
     force_on_translation: bool = True
     limit_gain: float = 0.0
     limit_margin: float = 0.3
+    limit_space: str = "nullspace"
 
     def __post_init__(self) -> None:
         for name in ("kp", "ko", "v_d", "omega_d", "lam", "lam_o", "max_force", "max_torque"):
@@ -111,6 +117,7 @@ class ControllerConfig:
         require(self.ki >= 0, "ki", "must be >= 0")
         require(self.limit_gain >= 0, "limit_gain", "must be >= 0")
         require(self.limit_margin > 0, "limit_margin", "must be > 0")
+        require(self.limit_space in LIMIT_SPACES, "limit_space", f"must be one of {LIMIT_SPACES}")
 
 
 def update_direction(d: Tensor, delta: Tensor, lam: float) -> Tensor:
@@ -211,7 +218,8 @@ def limit_torque(q: Tensor, lower: Tensor, upper: Tensor, margin: float, gain: f
     ``U = gain * margin / 3 * sum(rho_lo**3 + rho_hi**3)``, with ``rho = max(0, 1 - d / margin)``
     and ``d`` the distance (rad) of ``q`` (B, n) to ``lower`` / ``upper`` (n,): zero farther
     than ``margin`` from both, ``gain`` at a limit, continuous with a continuous slope. The
-    outer step projects it into the null space (``N^T``), as the posture torque of (12)."""
+    outer step adds it as it is or projected into the null space (``N^T``, as the posture
+    torque of (12)): ``ControllerConfig.limit_space``."""
     rho_lo = (1.0 - (q - lower) / margin).clamp(0.0, None)
     rho_hi = (1.0 - (upper - q) / margin).clamp(0.0, None)
     return gain * (rho_lo.square() - rho_hi.square())

@@ -168,8 +168,9 @@ class OuterStep:
         """The outer step's torques ``tau_c = J^T [F; M]`` (K, n) N m and the transposed
         null-space projectors ``N^T`` (K, n, n) of (12), float64, for Jacobians ``J`` (K, 6, n)
         (base frame) and wrenches (K, 6) N, N m. With ``controller.limit_gain`` and the joint
-        positions ``q`` (K, n) rad, ``tau_c`` also holds ``N^T`` times the joint-limit
-        avoidance torque (:func:`torchdoor.controller.limit_torque`, held over the period)."""
+        positions ``q`` (K, n) rad, ``tau_c`` also holds the joint-limit avoidance torque
+        (:func:`torchdoor.controller.limit_torque`, held over the period), times ``N^T``
+        (``controller.limit_space: nullspace``) or as it is (``joint``)."""
         tau_c = joint_torque(J, wrench).double().numpy()
         n_t = nullspace_projector(J, damping=self.controller.pinv_damping).transpose(-1, -2)
         n_t = n_t.double().numpy()
@@ -182,7 +183,10 @@ class OuterStep:
                 c.limit_margin,
                 c.limit_gain,
             ).numpy()
-            tau_c = tau_c + np.einsum("kij,kj->ki", n_t, tau_lim)
+            if c.limit_space == "joint":  # on the joints as they are: the wrench yields
+                tau_c = tau_c + tau_lim
+            else:
+                tau_c = tau_c + np.einsum("kij,kj->ki", n_t, tau_lim)
         return tau_c, n_t
 
     def __call__(self, rows: np.ndarray, tau_c: np.ndarray, n_t: np.ndarray) -> StepOutcome:
