@@ -267,8 +267,7 @@ def success_figure(history: list[CycleRecord], title: str) -> plt.Figure | None:
     for x, ok in rows:
         grid[:, x - 1] = ok.float()
     fig, ax = plt.subplots(figsize=FIGURE_SIZE)
-    cmap = matplotlib.colors.ListedColormap(["tab:red", "tab:green"])
-    cmap.set_bad("white")
+    cmap = matplotlib.colors.ListedColormap(["tab:red", "tab:green"]).with_extremes(bad="white")
     ax.imshow(grid.numpy(), aspect="auto", cmap=cmap, vmin=0, vmax=1, interpolation="nearest",
               extent=(0.5, R + 0.5, E - 0.5, -0.5))  # fmt: skip
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
