@@ -185,3 +185,28 @@ def test_a_roll_out_judged_by_the_arm_ends_where_the_door_opened() -> None:
         assert (joint[ok] >= task.target - 0.03).all(), (name, joint, ok)
         assert not (joint[~ok] >= task.target).any(), (name, joint, ok)
         assert math.isclose(float(r.max_opening[ok].min()), task.target, abs_tol=0.05)
+
+
+def test_a_lever_pressed_then_pressed_again_is_no_opening() -> None:
+    """A lever pressed 0.6 rad about x at 9 cm (not hinge evidence: under 0.15 m), then pressed
+    0.03 rad more with the grasp's give making those steps look like a 0.2 m hinge (6 mm: past
+    ``min_evidence``). The twist about the fitted axis reads the whole 0.63 rad; the chord from
+    the hinge steps' own 6 mm allows ~0.036 rad, and the opening reads under 0.05. (Taken from the
+    grip's displacement since the grasp, the press's 5.4 cm would let it read ~0.36.)"""
+    press, again = 60, 6
+    dphi = torch.cat([torch.full((press,), 0.6 / press), torch.full((again,), 0.03 / again)])
+    radius = torch.cat([torch.full((press,), 0.09), torch.full((again,), 0.2)]).double()
+    phi = torch.cat([torch.zeros(1), torch.cumsum(dphi, 0)]).double()
+    tangent = torch.stack([torch.zeros_like(phi), -torch.sin(phi), torch.cos(phi)], dim=-1)
+    steps = radius[:, None] * dphi.double()[:, None] * tangent[:-1]
+    pos = torch.tensor([0.5, -0.2, 0.4], dtype=torch.float64) + torch.cat(
+        [torch.zeros(1, 3, dtype=torch.float64), torch.cumsum(steps, 0)]
+    )
+    quat = _axis_quat([1, 0, 0], phi)
+    got = arm_progress(pos[None], quat[None], revolute=True)[0]
+    assert float(got.max()) < 0.05
+    est = ArmProgress(pos[:1], quat[:1], True, chord_slack=1e9)
+    for t in range(1, pos.shape[0]):
+        est.update(pos[t : t + 1], quat[t : t + 1])
+    assert float(est.evidence[0]) >= est.min_evidence  # the re-press passed as hinge evidence
+    assert float(est.progress[0]) > 0.6  # the twist alone: what the chord bound stops
