@@ -7,7 +7,14 @@ import statistics
 
 import pytest
 
-from torchdoor.stats import markdown_table, mean_interval, miss_kind, percentile, wilson
+from torchdoor.stats import (
+    markdown_table,
+    mean_interval,
+    miss_kind,
+    paired_difference,
+    percentile,
+    wilson,
+)
 
 
 def test_wilson_matches_published_values() -> None:
@@ -49,3 +56,39 @@ def test_miss_kinds() -> None:
 def test_markdown_table_rows_and_rule():
     table = markdown_table(["a", "b"], [[1, "x"], ["–", 2.5]])
     assert table.splitlines() == ["| a | b |", "|---|---|", "| 1 | x |", "| – | 2.5 |"]
+
+
+def test_paired_difference_of_a_constant_shift_is_that_shift() -> None:
+    a = [1.0, 2.0, 5.0, 3.0, None, 8.0]
+    b = [None if x is None else x + 0.75 for x in a]
+    d, lo, hi = paired_difference(a, b, resamples=2000)
+    assert (d, lo, hi) == pytest.approx((0.75, 0.75, 0.75))
+
+
+def test_paired_difference_matches_the_normal_interval_of_paired_differences() -> None:
+    # no unit missing: the bootstrap of paired means is the bootstrap of the mean of the
+    # differences, whose 95 % interval tends to mean +- 1.96 sd / sqrt(n) (central limit)
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    a = rng.integers(1, 9, size=400).astype(float)
+    b = a + rng.integers(-2, 4, size=400)  # correlated with a: the pairing narrows the interval
+    d, lo, hi = paired_difference(list(a), list(b), resamples=20_000, seed=1)
+    diffs = b - a
+    half = 1.96 * diffs.std(ddof=1) / math.sqrt(len(diffs))
+    assert d == pytest.approx(diffs.mean())
+    assert lo == pytest.approx(diffs.mean() - half, abs=0.02)
+    assert hi == pytest.approx(diffs.mean() + half, abs=0.02)
+    # unpaired (the two samples' spreads added) it would be much wider
+    unpaired = 1.96 * math.sqrt(a.var(ddof=1) / 400 + b.var(ddof=1) / 400)
+    assert hi - lo < 0.6 * 2 * unpaired
+
+
+def test_paired_difference_leaves_units_that_never_learned_out_of_that_mean() -> None:
+    a = [2.0, 2.0, 2.0, 2.0]
+    b = [3.0, None, 3.0, 3.0]
+    d, lo, hi = paired_difference(a, b, resamples=500)
+    assert (d, lo, hi) == pytest.approx((1.0, 1.0, 1.0))
+    assert all(math.isnan(x) for x in paired_difference(a, [None] * 4))
+    with pytest.raises(ValueError, match="same length"):
+        paired_difference(a, b[:3])

@@ -1,10 +1,12 @@
 """Statistics of learning experiments: intervals, percentiles, and how an experiment missed.
 
-Pure Python (no torch, no PyBullet): the report and the benchmarks summarise many experiments
+Python and numpy (no torch, no PyBullet): the report and the benchmarks summarise many experiments
 over seeds with these.
 
 * :func:`wilson` — 95 % Wilson score interval of a success proportion k / n;
 * :func:`mean_interval` — 95 % Student-t interval of a mean;
+* :func:`paired_difference` — the difference of two conditions' mean roll-outs to learn over
+  matched experiments, with a 95 % paired bootstrap interval;
 * :func:`percentile` — linear-interpolation percentile;
 * :func:`miss_kind` — what became of one experiment: ``learned``, ``never opened``,
   ``opened, not learned`` or ``learned, lost``;
@@ -25,6 +27,7 @@ __all__ = [
     "markdown_table",
     "mean_interval",
     "miss_kind",
+    "paired_difference",
     "percentile",
     "wilson",
 ]
@@ -63,6 +66,47 @@ def mean_interval(xs: Sequence[float]) -> tuple[float, float]:
     m, s = statistics.fmean(xs), statistics.stdev(xs)
     half = q * s / math.sqrt(n)
     return (m - half, m + half)
+
+
+def paired_difference(
+    a: Sequence[float | None],
+    b: Sequence[float | None],
+    *,
+    resamples: int = 10_000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> tuple[float, float, float]:
+    """``mean(b) - mean(a)`` over matched units, with a percentile bootstrap interval.
+
+    ``a[i]`` and ``b[i]`` are one unit (an experiment: a learner seed and experiment index, the
+    same noise stream) under two conditions (two engines, two settings); ``None`` is a unit that
+    never learned in that condition, left out of that condition's mean as in the reports' "mean
+    roll-outs to learn". The bootstrap draws ``len(a)`` units with replacement, the pairs whole
+    (so a correlation between the conditions narrows the interval as it should), and takes both
+    conditions' means over the same draw. Deterministic for a given ``seed``.
+
+    Returns ``(difference, lower, upper)``; NaN where a condition learned no unit.
+    """
+    import numpy as np
+
+    if len(a) != len(b):
+        raise ValueError(f"paired samples need the same length, got {len(a)} and {len(b)}")
+    if not a:
+        raise ValueError("paired_difference of no units")
+    va = np.array([math.nan if x is None else float(x) for x in a])
+    vb = np.array([math.nan if x is None else float(x) for x in b])
+    if np.isnan(va).all() or np.isnan(vb).all():
+        return (math.nan, math.nan, math.nan)
+    diff = float(np.nanmean(vb) - np.nanmean(va))
+    draws = np.random.default_rng(seed).integers(0, len(va), size=(resamples, len(va)))
+    ra, rb = va[draws], vb[draws]
+    ok_a, ok_b = ~np.isnan(ra), ~np.isnan(rb)
+    keep = ok_a.any(axis=1) & ok_b.any(axis=1)  # draws where both conditions learned a unit
+    ma = np.where(ok_a, ra, 0.0).sum(axis=1)[keep] / ok_a.sum(axis=1)[keep]
+    mb = np.where(ok_b, rb, 0.0).sum(axis=1)[keep] / ok_b.sum(axis=1)[keep]
+    tail = (1.0 - level) / 2.0
+    lo, hi = np.quantile(mb - ma, [tail, 1.0 - tail])
+    return (diff, float(lo), float(hi))
 
 
 def percentile(xs: Sequence[float], p: float) -> float:
