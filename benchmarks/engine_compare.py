@@ -155,8 +155,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         if not folder.is_dir():
             raise SystemExit(f"engine_compare.py: {folder} is not a folder of protocol records")
     rows, lonely = compare(load_records(args.a), load_records(args.b), resamples=args.resamples)
+    alone: dict[Cell, list[str]] = {}
     for arm, task, seed in lonely:
-        print(f"skipped {arm} {task} seed {seed}: in one folder only", file=sys.stderr)
+        alone.setdefault((arm, task), []).append(str(seed))
+    for (arm, task), seeds in alone.items():
+        print(f"skipped {arm} {task} seeds {' '.join(seeds)}: in one folder only", file=sys.stderr)
     if not rows:
         raise SystemExit("engine_compare.py: the two folders share no (arm, task, seed) record")
     print(render(rows, args.names, args.tolerance))

@@ -101,6 +101,30 @@ def test_the_grasp_starts_closed_and_the_latch_holds() -> None:
     assert d.qpos[w.ix.opening_q] < task.latch.play + 2e-3
 
 
+def test_a_handle_pressed_on_its_stop_stays_on_it() -> None:
+    """The flap's bolt, held on its lower stop by its spring's 3 N preload while the first
+    exploration roll-outs of seed 2 push it (up to 15 N), sinks < 0.1 mm past the stop (PyBullet's
+    hard limit: none; with MuJoCo's default limit impedance 0.4-0.75 mm, which the controller took
+    for a motion to follow), and experiment 1 opens the flap as fast as in PyBullet."""
+    setup = _setup("flap")
+    out = {}
+    for name in ("pybullet", "mujoco"):
+        worlds = get(name).worlds(setup, 2)
+        plan = Learner(CFG, setup.task.target, 2, seed=2).plan()
+        try:
+            out[name] = run_rollouts(worlds, setup.robot.kinematics(), plan, CFG.rollout,
+                                     CFG.controller, CFG.policy)  # fmt: skip
+        finally:
+            worlds.close()
+    lower = setup.task.handle.lower
+    assert float(out["pybullet"].handle.min()) > lower - 1e-6
+    assert float(out["mujoco"].handle.min()) > lower - 1e-4
+    assert bool(out["mujoco"].success[1]) and bool(out["pybullet"].success[1])
+    assert float(out["mujoco"].time_to_open[1]) == pytest.approx(
+        float(out["pybullet"].time_to_open[1]), abs=0.3
+    )
+
+
 @pytest.mark.parametrize("task", ["door", "sliding_door", "flap", "knob_door"])
 def test_rollouts_agree_with_pybullet(task: str) -> None:
     """The same plan (seed 0, two experiments, the controller exploring) in both engines: the

@@ -41,6 +41,12 @@ LIMIT_SOLREF = [0.005, 1.0]
 """The mechanism's joint limits and the latch (time constant s, damping ratio): stiffer than
 MuJoCo's default 0.02 s, whose soft limit let a pushed handle pass its stop by 0.1 rad (PyBullet's
 limits are hard); 0.005 s is 2.5 steps of 2 ms, the stiffest MuJoCo keeps stable."""
+LIMIT_SOLIMP = [0.99, 0.999, 0.001, 0.5, 2.0]
+"""The same limits' impedance (d at the stop, d past ``width`` m or rad, width, midpoint, power):
+MuJoCo's default (0.9, 0.95) lets a constraint give way by a tenth of the force pressing it,
+so the flap's bolt, pressed on its lower stop by its spring's preload and the arm, sank 0.4-0.75
+mm past it, and the controller, which follows whatever moves, pushed into the stop; with d = 0.99
+it sinks 0.05 mm (PyBullet: none)."""
 WELD_SOLREF = [0.005, 1.0]
 """The grasp's weld (s, ratio): 0.03-0.05 mm of slip at 20-40 N (MuJoCo's default 0.02 s let it
 slip 0.5-0.7 mm)."""
@@ -99,6 +105,7 @@ def _add_mechanism_body(
         damping=[joint.damping, 0.0, 0.0],  # viscous (the polynomial's linear term)
         frictionloss=joint.friction,
         solref_limit=LIMIT_SOLREF,
+        solimp_limit=LIMIT_SOLIMP,
     )
     half = [s / 2 for s in body.size]
     child.add_geom(
