@@ -14,14 +14,24 @@ learned, as the reports), their difference B − A with a 95 % paired bootstrap 
 
 Cells present in one folder only are skipped (named on stderr).
 
+Where A has no records but a report page (``torchdoor.report --page``: the release table,
+docs/results.md), ``--table PAGE`` compares B's records with the page's rows instead; the page
+has no experiments to pair, so the interval is the unpaired one: B − A ± 1.96 √(se_A² + se_B²),
+se_A from the page's 95 % t-interval of the mean, se_B from B's records (wider than a paired
+interval: the shared noise streams' correlation is not used).
+
     python benchmarks/engine_compare.py PYBULLET_DIR MUJOCO_DIR --names pybullet mujoco
     python benchmarks/engine_compare.py base/ variant/ --tolerance 0.2
+    python benchmarks/engine_compare.py --table docs/results.md MUJOCO_DIR --names table mujoco
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
+import statistics
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,7 +52,8 @@ class Comparison:
     seeds: tuple[int, ...]
     learned_a: int
     learned_b: int
-    units: int
+    units_a: int  # experiments of A (the same ones as B's where paired)
+    units_b: int
     mean_a: float
     mean_b: float
     difference: float
@@ -105,7 +116,8 @@ def compare(
                 seeds=tuple(seeds),
                 learned_a=len(la),
                 learned_b=len(lb),
-                units=len(xa),
+                units_a=len(xa),
+                units_b=len(xb),
                 mean_a=sum(la) / len(la) if la else float("nan"),
                 mean_b=sum(lb) / len(lb) if lb else float("nan"),
                 difference=d,
@@ -116,6 +128,64 @@ def compare(
     return rows, lonely
 
 
+_ROW = re.compile(
+    r"^\| (?P<arm>[\w-]+) \| (?P<task>[\w./-]+) \| (?P<k>\d+)/(?P<n>\d+) \| [^|]+ \| "
+    r"(?P<mean>[\d.]+) \((?P<lo>[\d.]+)–(?P<hi>[\d.]+)\)"
+)
+
+
+def load_table(page: Path) -> dict[Cell, tuple[int, int, float, float]]:
+    """A report page's rows by (arm, task): (learned, experiments, mean, standard error)."""
+    out: dict[Cell, tuple[int, int, float, float]] = {}
+    for line in page.read_text().splitlines():
+        m = _ROW.match(line)
+        if m:
+            se = (float(m["hi"]) - float(m["lo"])) / (2 * 1.96)
+            out[(m["arm"], m["task"])] = (int(m["k"]), int(m["n"]), float(m["mean"]), se)
+    if not out:
+        raise SystemExit(f"engine_compare.py: no report rows (robot | task | k/n | ...) in {page}")
+    return out
+
+
+def compare_with_table(
+    table: dict[Cell, tuple[int, int, float, float]],
+    b: dict[tuple[str, str, int], dict[str, Any]],
+) -> tuple[list[Comparison], list[Cell]]:
+    """Per (arm, task) of ``b`` that the page has: the unpaired difference of means; and the
+    cells of ``b`` the page lacks."""
+    cells: dict[Cell, list[int]] = {}
+    for arm, task, seed in sorted(b):
+        cells.setdefault((arm, task), []).append(seed)
+    rows, missing = [], []
+    for cell, seeds in cells.items():
+        if cell not in table:
+            missing.append(cell)
+            continue
+        k, n, mean_a, se_a = table[cell]
+        xb = [x for s in seeds for x in b[(*cell, s)]["rollouts_to_learn"]]
+        lb = [float(x) for x in xb if x is not None]
+        mean_b = statistics.fmean(lb) if lb else math.nan
+        se_b = statistics.stdev(lb) / math.sqrt(len(lb)) if len(lb) > 1 else math.nan
+        d, half = mean_b - mean_a, 1.96 * math.hypot(se_a, se_b)
+        rows.append(
+            Comparison(
+                arm=cell[0],
+                task=cell[1],
+                seeds=tuple(seeds),
+                learned_a=k,
+                learned_b=len(lb),
+                units_a=n,
+                units_b=len(xb),
+                mean_a=mean_a,
+                mean_b=mean_b,
+                difference=d,
+                lower=d - half,
+                upper=d + half,
+            )
+        )
+    return rows, missing
+
+
 def render(rows: Sequence[Comparison], names: Sequence[str], tolerance: float) -> str:
     na, nb = names
     head = ["arm", "task", "seeds", na, nb, f"{nb} − {na} (95 % CI)", f"vs +{tolerance:g}"]
@@ -124,8 +194,8 @@ def render(rows: Sequence[Comparison], names: Sequence[str], tolerance: float) -
             r.arm,
             r.task,
             " ".join(str(s) for s in r.seeds),
-            f"{r.learned_a}/{r.units}, {r.mean_a:.2f}",
-            f"{r.learned_b}/{r.units}, {r.mean_b:.2f}",
+            f"{r.learned_a}/{r.units_a}, {r.mean_a:.2f}",
+            f"{r.learned_b}/{r.units_b}, {r.mean_b:.2f}",
             f"{r.difference:+.2f} ({r.lower:+.2f} to {r.upper:+.2f})",
             r.verdict(tolerance),
         ]
@@ -134,26 +204,39 @@ def render(rows: Sequence[Comparison], names: Sequence[str], tolerance: float) -
     verdicts = [r.verdict(tolerance) for r in rows]
     total_a = sum(r.learned_a for r in rows)
     total_b = sum(r.learned_b for r in rows)
-    units = sum(r.units for r in rows)
+    units_a, units_b = sum(r.units_a for r in rows), sum(r.units_b for r in rows)
     tail = (
         f"\n{len(rows)} cells: {verdicts.count('within')} within, {verdicts.count('beyond')} "
-        f"beyond, {verdicts.count('undecided')} undecided; learned {na} {total_a}/{units}, "
-        f"{nb} {total_b}/{units}"
+        f"beyond, {verdicts.count('undecided')} undecided; learned {na} {total_a}/{units_a}, "
+        f"{nb} {total_b}/{units_b}"
     )
     return markdown_table(head, body) + tail
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("a", type=Path, help="records of the reference condition (A)")
+    ap.add_argument("a", type=Path, nargs="?", help="records of the reference condition (A)")
     ap.add_argument("b", type=Path, help="records of the condition compared with it (B)")
+    ap.add_argument("--table", type=Path, help="A as a report page instead of records (unpaired)")
     ap.add_argument("--names", nargs=2, default=("A", "B"), metavar=("A", "B"))
     ap.add_argument("--tolerance", type=float, default=0.5, help="roll-outs B may be slower by")
     ap.add_argument("--resamples", type=int, default=10_000)
     args = ap.parse_args(argv)
-    for folder in (args.a, args.b):
+    if (args.a is None) == (args.table is None):
+        raise SystemExit("engine_compare.py: give A as a folder of records or as --table PAGE")
+    for folder in (args.b,) if args.a is None else (args.a, args.b):
         if not folder.is_dir():
             raise SystemExit(f"engine_compare.py: {folder} is not a folder of protocol records")
+    if args.table is not None:
+        if not args.table.is_file():
+            raise SystemExit(f"engine_compare.py: no report page {args.table}")
+        rows, missing = compare_with_table(load_table(args.table), load_records(args.b))
+        for arm, task in missing:
+            print(f"skipped {arm} {task}: not on {args.table}", file=sys.stderr)
+        if not rows:
+            raise SystemExit(f"engine_compare.py: {args.table} has none of B's cells")
+        print(render(rows, args.names, args.tolerance) + " (unpaired: A is a report page)")
+        return
     rows, lonely = compare(load_records(args.a), load_records(args.b), resamples=args.resamples)
     alone: dict[Cell, list[str]] = {}
     for arm, task, seed in lonely:

@@ -34,7 +34,7 @@ def test_cells_are_paired_by_experiment_and_judged_against_the_tolerance(tmp_pat
     by = {(r.arm, r.task): r for r in rows}
     assert lonely == [("panda", "drawer", 2)]
     door = by[("iiwa", "door")]
-    assert door.seeds == (0, 1) and door.units == 80
+    assert door.seeds == (0, 1) and door.units_a == door.units_b == 80
     assert (door.difference, door.lower, door.upper) == pytest.approx((1.0, 1.0, 1.0))
     assert door.verdict(0.5) == "beyond"
     assert by[("iiwa", "flap")].verdict(0.5) == "within"
@@ -56,3 +56,29 @@ def test_the_cli_prints_the_table_and_refuses_unpairable_records(tmp_path, capsy
         main([str(a), str(b)])
     with pytest.raises(SystemExit, match="not a folder"):
         main([str(a), str(tmp_path / "missing")])
+
+
+def test_records_against_a_report_page_use_the_unpaired_interval(tmp_path, capsys) -> None:
+    page = tmp_path / "results.md"
+    page.write_text(
+        "| robot | task | learned | 95 % CI | roll-outs to learn (95 % CI) | p90 |\n"
+        "|---|---|---|---|---|---|\n"
+        "| lwr4 | door | 4/4 | 51–100 % | 2.00 (1.02–2.98) | 3 |\n"
+        "| panda | flap | 4/4 | 51–100 % | 1.50 (1.00–2.00) | 2 |\n"
+    )
+    b = tmp_path / "b"
+    _write(b, "lwr4", "door", 5, [1, 2, 3, 2])
+    _write(b, "lwr4", "door", 6, [4, None, 2, 2])
+    _write(b, "iiwa", "door", 5, [1, 1, 1, 1])  # not on the page
+    main(["--table", str(page), str(b), "--names", "table", "mujoco"])
+    captured = capsys.readouterr()
+    xs = [1, 2, 3, 2, 4, 2, 2]
+    mean = sum(xs) / len(xs)
+    se_b = (sum((x - mean) ** 2 for x in xs) / (len(xs) - 1)) ** 0.5 / len(xs) ** 0.5
+    half = 1.96 * ((0.98 / 1.96) ** 2 + se_b**2) ** 0.5
+    d = mean - 2.0
+    assert f"| lwr4 | door | 5 6 | 4/4, 2.00 | 7/8, {mean:.2f} |" in captured.out
+    assert f"{d:+.2f} ({d - half:+.2f} to {d + half:+.2f})" in captured.out
+    assert "skipped iiwa door: not on" in captured.err
+    with pytest.raises(SystemExit, match="as a folder of records or as --table"):
+        main([str(b), str(b), "--table", str(page)])
